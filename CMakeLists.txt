@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.18)
+project(granite VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRANITE_TESTS "Build the test suite" ON)
+
+add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700)
+if(GRANITE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+find_package(PkgConfig)
+
+# Each dependency is a Debian 12 package; a missing one stops here and names it.
+function(gr_require_lib var header lib pkg)
+  find_path(${var}_INCLUDE ${header})
+  find_library(${var}_LIB ${lib})
+  if(NOT ${var}_INCLUDE OR NOT ${var}_LIB)
+    message(FATAL_ERROR "granite needs ${header} / lib${lib}: install the Debian package '${pkg}' "
+                        "(apt-get install ${pkg})")
+  endif()
+endfunction()
+gr_require_lib(LTDL ltdl.h ltdl libltdl-dev)
+gr_require_lib(GSL gsl/gsl_errno.h gsl libgsl-dev)
+gr_require_lib(GSLCBLAS gsl/gsl_cblas.h gslcblas libgsl-dev)
+gr_require_lib(CONFIG libconfig.h config libconfig-dev)
+gr_require_lib(CAIRO cairo/cairo.h cairo libcairo2-dev)
+find_library(MATH_LIB m)
+
+set(GR_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(GR_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_FULL_LIBDIR}/granite/plugins)
+
+add_subdirectory(core)
+add_subdirectory(cli)
+add_subdirectory(plugins)
+if(GRANITE_TESTS)
+  gr_require_lib(CMOCKA cmocka.h cmocka libcmocka-dev)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

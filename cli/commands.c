@@ -1,0 +1,247 @@
+/* The subcommands run, check and plugins. */
+#include "cli.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define MAX_SETS 256
+
+int cli_exit_code(int status)
+{
+    switch (status) {
+    case GR_OK: return EXIT_OK;
+    case GR_ERR_INVALID: return EXIT_INPUT;
+    case GR_ERR_IO: return EXIT_IO;
+    case GR_ERR_PLUGIN: return EXIT_PLUGIN;
+    case GR_ERR_NUMERIC: return EXIT_NUMERIC;
+    case GR_ERR_NOMEM: return EXIT_NOMEM;
+    case GR_ERR_INTERRUPTED: return EXIT_INTERRUPTED;
+    default: return EXIT_INPUT;
+    }
+}
+
+int cli_fail(const gr_diag *d)
+{
+    fprintf(stderr, "granite: error: %s\n", d->msg[0] ? d->msg : "unknown error");
+    return cli_exit_code(d->status ? d->status : GR_ERR_INVALID);
+}
+
+typedef struct run_args {
+    const char *scenario;
+    const char *sets[MAX_SETS];
+    int nsets;
+    const char *out_dir;
+    int force, quiet;
+} run_args;
+
+static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
+{
+    for (int k = 1; k < argc; k++) {
+        const char *s = argv[k];
+        if ((!strcmp(s, "--set") || !strcmp(s, "-s")) && k + 1 < argc) {
+            if (a->nsets == MAX_SETS) {
+                fprintf(stderr, "granite %s: at most %d --set options\n", cmd, MAX_SETS);
+                return EXIT_USAGE;
+            }
+            a->sets[a->nsets++] = argv[++k];
+        } else if (!strncmp(s, "--set=", 6)) {
+            if (a->nsets < MAX_SETS)
+                a->sets[a->nsets++] = s + 6;
+        } else if ((!strcmp(s, "-o") || !strcmp(s, "--out")) && k + 1 < argc) {
+            a->out_dir = argv[++k];
+        } else if (!strcmp(s, "--force")) {
+            a->force = 1;
+        } else if (!strcmp(s, "--quiet") || !strcmp(s, "-q")) {
+            a->quiet = 1;
+        } else if (s[0] == '-' && s[1]) {
+            fprintf(stderr, "granite %s: unknown option '%s' (try granite %s --help)\n", cmd, s,
+                    cmd);
+            return EXIT_USAGE;
+        } else if (!a->scenario) {
+            a->scenario = s;
+        } else {
+            fprintf(stderr, "granite %s: one scenario only (got '%s' and '%s')\n", cmd,
+                    a->scenario, s);
+            return EXIT_USAGE;
+        }
+    }
+    return EXIT_OK;
+}
+
+static int wants_help(int argc, char **argv)
+{
+    for (int k = 1; k < argc; k++)
+        if (!strcmp(argv[k], "--help") || !strcmp(argv[k], "-h"))
+            return 1;
+    return 0;
+}
+
+/* load scenario and plugins and build the simulation; prints the error itself */
+static int open_sim(const run_args *a, const gr_run_options *opt, gr_registry **reg,
+                    gr_scenario **sc, gr_sim **sim)
+{
+    gr_diag d = {0};
+    const char *path = a->scenario ? a->scenario : "<embedded default scenario>";
+    const char *text = a->scenario ? NULL : gr_default_scenario;
+    if (gr_registry_open(NULL, reg, &d))
+        return cli_fail(&d);
+    if (gr_scenario_load(path, text, a->sets, a->nsets, sc, &d))
+        return cli_fail(&d);
+    if (gr_sim_create(*sc, *reg, opt, sim, &d))
+        return cli_fail(&d);
+    return EXIT_OK;
+}
+
+static void close_sim(gr_registry *reg, gr_scenario *sc, gr_sim *sim)
+{
+    gr_sim_destroy(sim);
+    gr_scenario_free(sc);
+    gr_registry_close(reg);
+}
+
+int cmd_run(int argc, char **argv)
+{
+    if (wants_help(argc, argv)) {
+        printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--force] "
+               "[--quiet]\n\n"
+               "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
+               "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
+               "forces and stresses), particles_*.vtu and particles.pvd (ParaView).\n"
+               "--set overrides any scenario value, e.g. --set contact.rolling.mu_r=0.2 or\n"
+               "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
+               "one. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
+               "otherwise, none with --quiet.\n");
+        return EXIT_OK;
+    }
+    run_args a = {.out_dir = "out"};
+    int rc = parse_run_args(argc, argv, &a, "run");
+    if (rc)
+        return rc;
+    gr_run_options opt = {.out_dir = a.out_dir, .force = a.force,
+                          .progress = a.quiet ? 0 : isatty(2) ? 2 : 1};
+    gr_registry *reg = NULL;
+    gr_scenario *sc = NULL;
+    gr_sim *sim = NULL;
+    rc = open_sim(&a, &opt, &reg, &sc, &sim);
+    if (!rc) {
+        gr_diag d = {0};
+        if (!a.quiet)
+            fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n",
+                    gr_sim_count(sim), gr_sim_dt(sim), a.out_dir);
+        rc = gr_sim_run(sim, &d) ? cli_fail(&d) : EXIT_OK;
+        if (!rc && !a.quiet)
+            fprintf(stderr, "granite: done: t = %g s, %ld steps, results in %s/\n",
+                    gr_sim_time(sim), gr_sim_steps(sim), a.out_dir);
+    }
+    close_sim(reg, sc, sim);
+    return rc;
+}
+
+int cmd_check(int argc, char **argv)
+{
+    if (wants_help(argc, argv)) {
+        printf("usage: granite check SCENARIO [--set key=value]...\n\n"
+               "Validates SCENARIO, creates its particles and plugins without running, and\n"
+               "prints the resolved plugin chain (file and version of each plugin), the\n"
+               "fields the run allocates and the passes it will run.\n");
+        return EXIT_OK;
+    }
+    run_args a = {0};
+    int rc = parse_run_args(argc, argv, &a, "check");
+    if (rc)
+        return rc;
+    gr_run_options opt = {.force = a.force};
+    gr_registry *reg = NULL;
+    gr_scenario *sc = NULL;
+    gr_sim *sim = NULL;
+    rc = open_sim(&a, &opt, &reg, &sc, &sim);
+    if (!rc) {
+        gr_sim_describe(sim, stdout);
+        printf("ok\n");
+    }
+    close_sim(reg, sc, sim);
+    return rc;
+}
+
+static const char *type_name(gr_param_type t)
+{
+    static const char *n[] = {"number", "integer", "bool", "string", "vector"};
+    return (unsigned)t < 5 ? n[t] : "?";
+}
+
+static void show_plugin(const gr_plugin *p, const char *file)
+{
+    printf("%s plugin '%s' %s\n  %s\n  file: %s\n  ABI %u.%u, history %zu bytes per contact\n",
+           gr_kind_name(p->kind), p->name, p->version, p->summary, file, p->abi_major,
+           p->abi_minor, p->state_size);
+    printf("parameters:\n");
+    for (int k = 0; p->params && p->params[k].name; k++) {
+        const gr_param_spec *s = &p->params[k];
+        printf("  %-14s %-7s [%s]", s->name, type_name(s->type), s->unit ? s->unit : "");
+        if (s->required)
+            printf("  required");
+        else if (s->type == GR_PARAM_STRING)
+            printf("  default \"%s\"", s->def_str ? s->def_str : "");
+        else if (s->type == GR_PARAM_BOOL)
+            printf("  default %s", s->def ? "true" : "false");
+        else if (s->type != GR_PARAM_VECTOR)
+            printf("  default %g", s->def);
+        if (s->min <= s->max && s->type != GR_PARAM_BOOL && s->type != GR_PARAM_STRING)
+            printf("  range [%g, %g]", s->min, s->max);
+        printf("\n      %s\n", s->doc ? s->doc : "");
+    }
+}
+
+int cmd_plugins(int argc, char **argv)
+{
+    if (wants_help(argc, argv)) {
+        printf("usage: granite plugins [--kind normal|damping|tangential|rolling|boundary] "
+               "[NAME]\n\nLists the plugins found on the search path (build tree or install\n"
+               "prefix, GRANITE_PLUGIN_PATH, LTDL_LIBRARY_PATH); with NAME shows its\n"
+               "parameters with units, defaults, ranges and docs.\n");
+        return EXIT_OK;
+    }
+    int have_kind = 0;
+    gr_kind kind = GR_KIND_NORMAL;
+    const char *name = NULL;
+    for (int k = 1; k < argc; k++) {
+        if (!strcmp(argv[k], "--kind") && k + 1 < argc) {
+            if (gr_kind_parse(argv[++k], &kind)) {
+                fprintf(stderr, "granite plugins: unknown kind '%s' (known: normal, damping, "
+                        "tangential, rolling, boundary)\n", argv[k]);
+                return EXIT_USAGE;
+            }
+            have_kind = 1;
+        } else if (argv[k][0] == '-') {
+            fprintf(stderr, "granite plugins: unknown option '%s'\n", argv[k]);
+            return EXIT_USAGE;
+        } else {
+            name = argv[k];
+        }
+    }
+    gr_diag d = {0};
+    gr_registry *reg;
+    if (gr_registry_open(NULL, &reg, &d))
+        return cli_fail(&d);
+    int found = 0;
+    for (size_t k = 0; k < gr_registry_count(reg); k++) {
+        const char *file;
+        const gr_plugin *p = gr_registry_plugin(reg, k, &file);
+        if ((have_kind && p->kind != kind) || (name && strcmp(p->name, name)))
+            continue;
+        found++;
+        if (name)
+            show_plugin(p, file);
+        else
+            printf("%-10s %-12s %-6s %s\n", gr_kind_name(p->kind), p->name, p->version,
+                   p->summary);
+    }
+    gr_registry_close(reg);
+    if (name && !found) {
+        fprintf(stderr, "granite plugins: no plugin named '%s'\n", name);
+        return EXIT_INPUT;
+    }
+    return EXIT_OK;
+}

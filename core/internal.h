@@ -1,0 +1,203 @@
+/* Internal structures of the core. Only core/ includes this. */
+#ifndef GRANITE_INTERNAL_H
+#define GRANITE_INTERNAL_H
+
+#include <granite/granite.h>
+#include <libconfig.h>
+#include <stdbool.h>
+#include <stdio.h>
+
+#define GR_MAX_MATERIALS 16
+#define GR_BATCH 256
+#define GR_MAX_STATE 512     /* bytes of history per contact, all slots together */
+#define GR_SLOTS 4            /* normal, damping, tangential, rolling */
+
+int gr_diag_prefix(gr_diag *d, const char *fmt, ...);   /* prepends "fmt: " to d->msg */
+void *gr_xcalloc(size_t n, size_t size);                 /* NULL only on overflow/OOM */
+
+/* ---- scenario ------------------------------------------------------------------------ */
+struct gr_scenario {
+    config_t cfg;
+    char *path;
+    char **sets;
+    int nsets;
+};
+/* "file:line" of a setting (or "file (--set)" for values the command line created) */
+const char *gr_scenario_where(const gr_scenario *sc, const config_setting_t *s, char *buf,
+                              size_t n);
+int gr_scenario_number(const config_setting_t *s, double *out);
+
+/* ---- plugins: a resolved slot --------------------------------------------------------- */
+typedef struct gr_slot {
+    const gr_plugin *desc;
+    const char *file;
+    void *self;
+    gr_value *values;          /* owned, one per spec entry */
+    int nvalues;
+    size_t state_offset;       /* offset of this slot's state inside a contact's history */
+} gr_slot;
+
+/* parse a slot group {law = "..."; params...} against the registry; kind fixed by caller */
+int gr_slot_resolve(gr_slot *slot, gr_kind kind, const config_setting_t *group,
+                    const gr_scenario *sc, gr_registry *reg, const gr_params *ctx, gr_diag *d);
+void gr_slot_release(gr_slot *slot);
+int gr_params_parse(const gr_param_spec *spec, const config_setting_t *group,
+                    const char *skip_key, const gr_scenario *sc, const char *who,
+                    gr_value **out, int *nout, gr_diag *d);
+int gr_params_parse_partial(const gr_param_spec *spec, const config_setting_t *group,
+                            const gr_scenario *sc, const char *who, gr_value **out, int *nout,
+                            gr_diag *d);
+void gr_params_free(gr_value *v, int n);
+
+/* a full contact chain */
+typedef struct gr_chain {
+    gr_slot slot[GR_SLOTS];    /* desc NULL when the slot is empty */
+    size_t state_size;         /* sum of slots' state sizes, 8-byte aligned */
+    uint32_t needs;            /* union of slot needs */
+    uint32_t provides;
+} gr_chain;
+int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain *inherit,
+                   const gr_scenario *sc, gr_registry *reg, const gr_params *ctx,
+                   const char *who, gr_diag *d);
+void gr_chain_release(gr_chain *ch, bool owns_all, const gr_chain *inherit);
+
+/* ---- particles (structure of arrays) --------------------------------------------------- */
+typedef struct gr_particles {
+    size_t n, cap;
+    int dim;
+    bool rot;                  /* spin integrated (some law needs omega) */
+    double *x[3], *v[3], *f[3];
+    double *w[3], *t[3];       /* only axis 2 in 2D; NULL without rotation */
+    double *r, *m, *inv_m, *inv_i;
+    int32_t *id, *mat, *layer;
+    double *x0[3];             /* position at the last neighbour build */
+} gr_particles;
+int gr_particles_init(gr_particles *p, int dim, bool rot, size_t cap);
+int gr_particles_reserve(gr_particles *p, size_t cap);
+int gr_particles_add(gr_particles *p, const double *x, double r, double density, int mat,
+                     int layer);
+void gr_particles_remove_if(gr_particles *p, const unsigned char *kill);
+void gr_particles_free(gr_particles *p);
+
+/* ---- neighbour list (CSR, j > i, history per pair) ----------------------------------- */
+typedef struct gr_neigh {
+    size_t *start;             /* n + 1 */
+    int32_t *j;
+    unsigned char *hist;       /* state_size bytes per pair */
+    unsigned char *touch;      /* 1 while the pair is in contact (history live) */
+    size_t npairs, cap_pairs;
+    size_t nrows;
+    double skin;
+    size_t builds;
+} gr_neigh;
+int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_diag *d);
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
+void gr_neigh_free(gr_neigh *nb);
+
+/* ---- walls ---------------------------------------------------------------------------- */
+typedef struct gr_wall_contact {
+    uint64_t key;              /* particle id << 20 | elem */
+    unsigned char *hist;
+} gr_wall_contact;
+
+typedef struct gr_wall {
+    char *name;
+    gr_slot slot;              /* the boundary plugin */
+    const config_setting_t *group;   /* its scenario group, for stage overrides */
+    const gr_boundary_ops *ops;
+    gr_chain chain;
+    bool own_chain;
+    int mat;
+    /* history of the particle-wall contacts, keyed by (particle id, elem) */
+    uint64_t *keys;
+    unsigned char *hist;
+    size_t nkeys, capkeys;
+    gr_wall_stats stats;
+    double floor_level;
+} gr_wall;
+
+/* ---- the simulation ------------------------------------------------------------------- */
+typedef struct gr_batch_buf {
+    gr_contact_batch b;
+    int32_t i[GR_BATCH], j[GR_BATCH], mi[GR_BATCH], mj[GR_BATCH];
+    double nrm[3][GR_BATCH], delta[GR_BATCH], vn[GR_BATCH], vt[3][GR_BATCH], wr[3][GR_BATCH];
+    double reff[GR_BATCH], meff[GR_BATCH], ieff[GR_BATCH];
+    double fn[GR_BATCH], kn[GR_BATCH], ft[3][GR_BATCH], mr[3][GR_BATCH];
+    double arm_i[GR_BATCH], arm_j[GR_BATCH];
+    unsigned char *hist;       /* GR_BATCH * state_size */
+    unsigned char *home[GR_BATCH];   /* where each contact's history lives */
+    int wall;                  /* -1 for particle pairs */
+    double cp[3][GR_BATCH];    /* wall contact point, for heights and torques */
+    double tan_[3][GR_BATCH];
+} gr_batch_buf;
+
+typedef struct gr_stage {
+    char *name;
+    double duration;
+    double until_ke;           /* stop early when kinetic energy per particle < this (J); 0 off */
+    double min_time;           /* until_ke is checked only after this */
+    bool has_delete_above;
+    double delete_above;
+    int layers;                /* colour in this many horizontal layers after the stage; 0 off */
+    const config_setting_t *walls;   /* per-wall overrides applied at the stage start */
+} gr_stage;
+
+struct gr_sim {
+    gr_scenario *sc;
+    gr_registry *reg;
+    gr_run_options opt;
+    FILE *log;
+    int dim;
+    gr_material mats[GR_MAX_MATERIALS];
+    int nmats;
+    double gravity[3];
+    bool has_gravity;
+    gr_particles p;
+    gr_chain chain;
+    gr_neigh nb;
+    gr_wall *walls;
+    int nwalls;
+    gr_batch_buf *bb;
+    double dt, time, rayleigh;
+    long step;
+    int integrator;            /* 0 velocity Verlet, 1 symplectic Euler */
+    gr_stage *stages;
+    int nstages, stage;
+    double stage_t0;
+    size_t ncontacts;
+    bool measure_walls;
+    double moment_point[3];
+    double floor_level;
+    /* output */
+    double out_every, next_out;
+    double prog_every;
+    FILE *wall_csv;
+    int frame;
+    double *frame_time;
+    int vtk;
+    double wall_start;
+    bool interrupted;
+};
+
+int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,
+                  const char *who, gr_diag *d);
+int gr_get_number(const gr_sim *sim, const config_setting_t *g, const char *key, double lo,
+                  double hi, double *out, gr_diag *d);
+int gr_get_vector(const gr_sim *sim, const config_setting_t *g, const char *key, int n,
+                  double *out, gr_diag *d);
+int gr_material_index(const gr_sim *sim, const config_setting_t *g, int *out, gr_diag *d);
+int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
+int gr_walls_create(gr_sim *sim, gr_diag *d);
+int gr_walls_compute(gr_sim *sim, gr_diag *d);
+void gr_walls_free(gr_sim *sim);
+int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d);
+int gr_generate_particles(gr_sim *sim, gr_diag *d);
+void gr_batch_bind(gr_batch_buf *bb, int dim);
+int gr_pairs_compute(gr_sim *sim, gr_diag *d);
+int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
+int gr_output_open(gr_sim *sim, gr_diag *d);
+int gr_output_write(gr_sim *sim, gr_diag *d);
+void gr_output_close(gr_sim *sim);
+int gr_output_vtk(const gr_sim *sim, const char *path, gr_diag *d);
+
+#endif

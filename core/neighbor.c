@@ -1,0 +1,224 @@
+/* Neighbour search: cell lists feeding a Verlet list with a skin. Rebuilt when some particle
+ * has moved more than half the skin since the last build. The cell edge comes from the
+ * largest radius, so polydisperse packings are searched correctly. Each pair owns a block of
+ * contact history, carried across rebuilds by looking the pair up in the old list. */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct grid {
+    double lo[3], h;
+    long nc[3];
+    size_t ncells;
+    size_t *start;   /* ncells + 1 */
+    int32_t *item;
+} grid;
+
+static long cell_coord(const grid *g, double x, int a)
+{
+    long c = (long)((x - g->lo[a]) / g->h);
+    return c < 0 ? 0 : c >= g->nc[a] ? g->nc[a] - 1 : c;
+}
+
+static size_t cell_of(const grid *g, const gr_particles *p, size_t i)
+{
+    size_t c = 0;
+    for (int a = p->dim - 1; a >= 0; a--)
+        c = c * (size_t)g->nc[a] + (size_t)cell_coord(g, p->x[a][i], a);
+    return c;
+}
+
+static int grid_build(grid *g, const gr_particles *p, double cut)
+{
+    double hi[3] = {0};
+    for (int a = 0; a < p->dim; a++) {
+        g->lo[a] = INFINITY;
+        hi[a] = -INFINITY;
+        for (size_t i = 0; i < p->n; i++) {
+            g->lo[a] = fmin(g->lo[a], p->x[a][i]);
+            hi[a] = fmax(hi[a], p->x[a][i]);
+        }
+    }
+    /* a scattered gas would ask for too many cells: coarsen until the grid is O(N) */
+    g->h = cut;
+    for (;;) {
+        g->ncells = 1;
+        for (int a = 0; a < p->dim; a++) {
+            g->nc[a] = (long)((hi[a] - g->lo[a]) / g->h) + 1;
+            g->ncells *= (size_t)g->nc[a];
+        }
+        if (g->ncells <= 4 * p->n + 64)
+            break;
+        g->h *= 1.5;
+    }
+    g->start = calloc(g->ncells + 1, sizeof *g->start);
+    g->item = malloc((p->n + 1) * sizeof *g->item);
+    size_t *cellof = malloc((p->n + 1) * sizeof *cellof);
+    if (!g->start || !g->item || !cellof) {
+        free(cellof);
+        return GR_ERR_NOMEM;
+    }
+    for (size_t i = 0; i < p->n; i++)
+        g->start[(cellof[i] = cell_of(g, p, i)) + 1]++;
+    for (size_t c = 0; c < g->ncells; c++)
+        g->start[c + 1] += g->start[c];
+    size_t *fill = malloc((g->ncells + 1) * sizeof *fill);
+    if (!fill) {
+        free(cellof);
+        return GR_ERR_NOMEM;
+    }
+    memcpy(fill, g->start, (g->ncells + 1) * sizeof *fill);
+    for (size_t i = 0; i < p->n; i++)
+        g->item[fill[cellof[i]]++] = (int32_t)i;
+    free(fill);
+    free(cellof);
+    return GR_OK;
+}
+
+static int push_pair(gr_neigh *nb, int32_t j)
+{
+    if (nb->npairs == nb->cap_pairs) {
+        size_t cap = nb->cap_pairs ? 2 * nb->cap_pairs : 1024;
+        int32_t *jj = realloc(nb->j, cap * sizeof *jj);
+        if (!jj)
+            return GR_ERR_NOMEM;
+        nb->j = jj;
+        nb->cap_pairs = cap;
+    }
+    nb->j[nb->npairs++] = j;
+    return GR_OK;
+}
+
+static void sort_row(int32_t *a, size_t n)
+{
+    for (size_t k = 1; k < n; k++) {
+        int32_t v = a[k];
+        size_t m = k;
+        for (; m > 0 && a[m - 1] > v; m--)
+            a[m] = a[m - 1];
+        a[m] = v;
+    }
+}
+
+/* candidates of i: particles j > i in the 3^dim cells around i's cell */
+static int scan_row(gr_neigh *nb, const grid *g, const gr_particles *p, size_t i)
+{
+    long c[3] = {0}, lo[3] = {0}, hi[3] = {0};
+    for (int a = 0; a < 3; a++) {
+        c[a] = a < p->dim ? cell_coord(g, p->x[a][i], a) : 0;
+        lo[a] = a < p->dim && c[a] > 0 ? c[a] - 1 : c[a];
+        hi[a] = a < p->dim && c[a] + 1 < g->nc[a] ? c[a] + 1 : c[a];
+    }
+    for (long cz = lo[2]; cz <= hi[2]; cz++)
+        for (long cy = lo[1]; cy <= hi[1]; cy++)
+            for (long cx = lo[0]; cx <= hi[0]; cx++) {
+                size_t cell = (size_t)cx + (size_t)g->nc[0] * ((size_t)cy +
+                              (size_t)(p->dim == 3 ? g->nc[1] : 1) * (size_t)cz);
+                for (size_t q = g->start[cell]; q < g->start[cell + 1]; q++) {
+                    int32_t j = g->item[q];
+                    if ((size_t)j <= i)
+                        continue;
+                    double r2 = 0, cut = p->r[i] + p->r[j] + nb->skin;
+                    for (int a = 0; a < p->dim; a++) {
+                        double dx = p->x[a][i] - p->x[a][j];
+                        r2 += dx * dx;
+                    }
+                    if (r2 < cut * cut && push_pair(nb, j))
+                        return GR_ERR_NOMEM;
+                }
+            }
+    return GR_OK;
+}
+
+/* copy the history of pairs that were in the old list */
+static void carry_history(gr_neigh *nb, const size_t *ostart, const int32_t *oj,
+                          const unsigned char *ohist, const unsigned char *otouch,
+                          size_t orows, size_t state_size)
+{
+    for (size_t i = 0; i < nb->nrows && i < orows; i++) {
+        size_t a = ostart[i], b = ostart[i + 1];
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
+            while (a < b && oj[a] < nb->j[k])
+                a++;
+            if (a < b && oj[a] == nb->j[k] && otouch[a]) {
+                nb->touch[k] = 1;
+                memcpy(nb->hist + k * state_size, ohist + a * state_size, state_size);
+            }
+        }
+    }
+}
+
+int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_diag *d)
+{
+    double rmax = 0;
+    for (size_t i = 0; i < p->n; i++)
+        rmax = fmax(rmax, p->r[i]);
+    grid g = {0};
+    if (grid_build(&g, p, 2 * rmax + nb->skin))
+        goto nomem;
+    size_t *ostart = nb->start, orows = nb->nrows;
+    int32_t *oj = nb->j;
+    unsigned char *ohist = nb->hist, *otouch = nb->touch;
+    nb->start = malloc((p->n + 1) * sizeof *nb->start);
+    nb->j = NULL;
+    nb->npairs = nb->cap_pairs = 0;
+    if (!nb->start)
+        goto nomem;
+    nb->start[0] = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        if (scan_row(nb, &g, p, i))
+            goto nomem;
+        nb->start[i + 1] = nb->npairs;
+        sort_row(nb->j + nb->start[i], nb->npairs - nb->start[i]);
+    }
+    nb->nrows = p->n;
+    nb->touch = calloc(nb->npairs + 1, 1);
+    nb->hist = calloc(nb->npairs * state_size + 1, 1);
+    if (!nb->touch || !nb->hist)
+        goto nomem;
+    if (ostart)
+        carry_history(nb, ostart, oj, ohist, otouch, orows, state_size);
+    free(ostart);
+    free(oj);
+    free(ohist);
+    free(otouch);
+    free(g.start);
+    free(g.item);
+    for (int a = 0; a < p->dim; a++)
+        memcpy(p->x0[a], p->x[a], p->n * sizeof(double));
+    nb->builds++;
+    return GR_OK;
+nomem:
+    free(g.start);
+    free(g.item);
+    return gr_diag_set(d, GR_ERR_NOMEM, "out of memory building the neighbour list (%zu "
+                       "particles)", p->n);
+}
+
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p)
+{
+    if (!nb->start || nb->nrows != p->n)
+        return true;
+    double lim = 0.25 * nb->skin * nb->skin;
+    for (size_t i = 0; i < p->n; i++) {
+        double r2 = 0;
+        for (int a = 0; a < p->dim; a++) {
+            double dx = p->x[a][i] - p->x0[a][i];
+            r2 += dx * dx;
+        }
+        if (r2 > lim)
+            return true;
+    }
+    return false;
+}
+
+void gr_neigh_free(gr_neigh *nb)
+{
+    free(nb->start);
+    free(nb->j);
+    free(nb->hist);
+    free(nb->touch);
+    memset(nb, 0, sizeof *nb);
+}

@@ -1,0 +1,249 @@
+/* Boundaries: each wall is a boundary plugin that finds its contacts, plus a contact chain
+ * (the scene's, or the wall's own). Contact history is keyed by (particle id, wall part) and
+ * kept from one step to the next. Forces on each wall are summed for the paper's stresses. */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define ELEM_BITS 24
+
+typedef struct emit_ctx {
+    gr_sim *sim;
+    gr_wall *w;
+    int widx;
+    size_t used;           /* entries in the batch */
+    uint64_t *nkeys;       /* this step's contacts */
+    unsigned char *nhist;
+    size_t nn, ncap;
+    size_t *bidx;          /* batch entry -> index in the new list */
+    gr_diag *d;
+    int rc;
+} emit_ctx;
+
+static unsigned char *old_history(const gr_wall *w, uint64_t key, size_t S)
+{
+    size_t lo = 0, hi = w->nkeys;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (w->keys[mid] < key)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < w->nkeys && w->keys[lo] == key ? w->hist + lo * S : NULL;
+}
+
+/* forces on the particle, and the wall's totals: f.n and f.t of the force ON the wall */
+static void apply_walls(emit_ctx *c, size_t n)
+{
+    gr_sim *sim = c->sim;
+    gr_particles *p = &sim->p;
+    gr_batch_buf *bb = sim->bb;
+    gr_wall_stats *st = &c->w->stats;
+    int dim = sim->dim, up = dim - 1;
+    for (size_t k = 0; k < n; k++) {
+        int32_t i = bb->i[k];
+        double F[3] = {0}, ftt = 0;
+        for (int a = 0; a < dim; a++) {
+            F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
+            p->f[a][i] += F[a];
+            st->force[a] -= F[a];
+            ftt += bb->ft[a][k] * bb->tan_[a][k];
+        }
+        st->contacts++;
+        st->fn += bb->fn[k];
+        st->ft -= ftt;
+        st->height = fmax(st->height, bb->cp[up][k] - c->w->floor_level);
+        /* z torque of the force on the wall about the moment point, at the contact point */
+        double rx = bb->cp[0][k] - sim->moment_point[0], ry = bb->cp[1][k] - sim->moment_point[1];
+        st->torque += rx * (-F[1]) - ry * (-F[0]);
+        if (!p->rot)
+            continue;
+        const double nx = bb->nrm[0][k], ny = bb->nrm[1][k];
+        const double fx = bb->ft[0][k], fy = bb->ft[1][k];
+        if (dim == 2) {
+            p->t[2][i] += -bb->arm_i[k] * (nx * fy - ny * fx) + bb->mr[2][k];
+            continue;
+        }
+        const double nz = bb->nrm[2][k], fz = bb->ft[2][k];
+        double cr[3] = {ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx};
+        for (int a = 0; a < 3; a++)
+            p->t[a][i] += -bb->arm_i[k] * cr[a] + bb->mr[a][k];
+    }
+}
+
+static int flush(emit_ctx *c)
+{
+    if (!c->used)
+        return GR_OK;
+    gr_batch_buf *bb = c->sim->bb;
+    size_t S = c->w->chain.state_size;
+    for (size_t k = 0; k < c->used; k++)
+        bb->home[k] = c->nhist + c->bidx[k] * S;
+    int rc = gr_batch_run(c->sim, bb, &c->w->chain, c->used, c->d);
+    if (rc)
+        return gr_diag_prefix(c->d, "wall '%s'", c->w->name);
+    apply_walls(c, c->used);
+    c->used = 0;
+    return GR_OK;
+}
+
+static int grow_new(emit_ctx *c, size_t S)
+{
+    size_t cap = c->ncap ? 2 * c->ncap : 256;
+    uint64_t *k = realloc(c->nkeys, cap * sizeof *k);
+    if (k)
+        c->nkeys = k;
+    unsigned char *h = realloc(c->nhist, cap * S + 1);
+    if (h)
+        c->nhist = h;
+    if (!k || !h)
+        return gr_diag_set(c->d, GR_ERR_NOMEM, "out of memory in wall '%s'", c->w->name);
+    c->ncap = cap;
+    return GR_OK;
+}
+
+static void fill_wall(emit_ctx *c, size_t k, const gr_wall_hit *h)
+{
+    gr_sim *sim = c->sim;
+    const gr_particles *p = &sim->p;
+    gr_batch_buf *bb = sim->bb;
+    int dim = sim->dim, i = h->p;
+    double r = p->r[i], arm = h->r_elem > 0 ? r - 0.5 * h->delta : r - h->delta;
+    bb->i[k] = i;
+    bb->j[k] = -1 - c->widx;
+    bb->mi[k] = p->mat[i];
+    bb->mj[k] = c->w->mat;
+    bb->delta[k] = h->delta;
+    bb->arm_i[k] = arm;
+    bb->reff[k] = h->r_elem > 0 ? r * h->r_elem / (r + h->r_elem) : r;
+    bb->meff[k] = p->m[i];
+    if (p->rot)
+        bb->ieff[k] = 1.0 / p->inv_i[i];
+    double dv[3] = {0}, vn = 0;
+    for (int a = 0; a < dim; a++) {
+        bb->nrm[a][k] = h->nrm[a];
+        bb->tan_[a][k] = h->tangent[a];
+        dv[a] = p->v[a][i] - h->vsurf[a];
+        vn += dv[a] * h->nrm[a];
+    }
+    bb->vn[k] = vn;
+    for (int a = 0; a < 3; a++)
+        bb->cp[a][k] = h->cpoint[a];
+    const double *n = h->nrm;
+    if (dim == 2) {
+        double s = p->rot ? arm * p->w[2][i] : 0;
+        if (p->rot)
+            bb->wr[2][k] = p->w[2][i];
+        bb->vt[0][k] = dv[0] + s * n[1] - vn * n[0];
+        bb->vt[1][k] = dv[1] - s * n[0] - vn * n[1];
+        return;
+    }
+    double s[3] = {0};
+    if (p->rot)
+        for (int a = 0; a < 3; a++) {
+            s[a] = arm * p->w[a][i];
+            bb->wr[a][k] = p->w[a][i];
+        }
+    double sxn[3] = {s[1] * n[2] - s[2] * n[1], s[2] * n[0] - s[0] * n[2],
+                     s[0] * n[1] - s[1] * n[0]};
+    for (int a = 0; a < 3; a++)
+        bb->vt[a][k] = dv[a] - sxn[a] - vn * n[a];
+}
+
+static int on_hit(void *ctx, const gr_wall_hit *h)
+{
+    emit_ctx *c = ctx;
+    size_t S = c->w->chain.state_size;
+    if ((size_t)h->p >= c->sim->p.n || !(h->delta > 0))
+        return gr_diag_set(c->d, GR_ERR_PLUGIN, "wall '%s': boundary reported a bad contact "
+                           "(particle %d, overlap %g)", c->w->name, h->p, h->delta);
+    if (c->nn == c->ncap) {
+        /* flush first: the batch points into the list that realloc may move */
+        int rc = flush(c);
+        if (rc || (rc = grow_new(c, S)))
+            return rc;
+    }
+    uint64_t key = ((uint64_t)(uint32_t)c->sim->p.id[h->p] << ELEM_BITS) |
+                   ((uint64_t)(uint32_t)h->elem & ((1u << ELEM_BITS) - 1));
+    c->nkeys[c->nn] = key;
+    unsigned char *old = S ? old_history(c->w, key, S) : NULL;
+    if (S) {
+        if (old)
+            memcpy(c->nhist + c->nn * S, old, S);
+        else
+            memset(c->nhist + c->nn * S, 0, S);
+    }
+    fill_wall(c, c->used, h);
+    c->bidx[c->used++] = c->nn++;
+    return c->used == GR_BATCH ? flush(c) : GR_OK;
+}
+
+/* keys arrive in particle order, so the list is nearly always sorted already */
+static void sort_new(emit_ctx *c, size_t S)
+{
+    for (size_t k = 1; k < c->nn; k++) {
+        if (c->nkeys[k - 1] <= c->nkeys[k])
+            continue;
+        unsigned char tmp[GR_MAX_STATE];
+        uint64_t key = c->nkeys[k];
+        if (S)
+            memcpy(tmp, c->nhist + k * S, S);
+        size_t m = k;
+        for (; m > 0 && c->nkeys[m - 1] > key; m--) {
+            c->nkeys[m] = c->nkeys[m - 1];
+            if (S)
+                memcpy(c->nhist + m * S, c->nhist + (m - 1) * S, S);
+        }
+        c->nkeys[m] = key;
+        if (S)
+            memcpy(c->nhist + m * S, tmp, S);
+    }
+}
+
+static void finish_stats(const gr_sim *sim, gr_wall *w)
+{
+    gr_wall_stats *st = &w->stats;
+    double L = w->ops->measure_length ? w->ops->measure_length(w->slot.self) : 0;
+    double len = L > 0 ? L : st->height;
+    st->sigma_n = len > 0 ? st->fn / len : 0;
+    st->tau = len > 0 ? st->ft / len : 0;
+    (void)sim;
+}
+
+int gr_walls_compute(gr_sim *sim, gr_diag *d)
+{
+    gr_particles *p = &sim->p;
+    gr_particle_view pv = {.n = p->n, .dim = sim->dim, .r = p->r, .time = sim->time};
+    for (int a = 0; a < sim->dim; a++)
+        pv.x[a] = p->x[a];
+    size_t bidx[GR_BATCH];
+    for (int wi = 0; wi < sim->nwalls; wi++) {
+        gr_wall *w = &sim->walls[wi];
+        size_t S = w->chain.state_size;
+        const char *name = w->stats.name;
+        memset(&w->stats, 0, sizeof w->stats);
+        w->stats.name = name;
+        emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d};
+        sim->bb->wall = wi;
+        int rc = w->ops->contacts(w->slot.self, &pv, on_hit, &c, d);
+        if (!rc)
+            rc = flush(&c);
+        if (rc) {
+            free(c.nkeys);
+            free(c.nhist);
+            return d->msg[0] ? rc : gr_diag_set(d, rc, "wall '%s': boundary failed", w->name);
+        }
+        sort_new(&c, S);
+        free(w->keys);
+        free(w->hist);
+        w->keys = c.nkeys;
+        w->hist = c.nhist;
+        w->nkeys = c.nn;
+        w->capkeys = c.ncap;
+        finish_stats(sim, w);
+    }
+    return GR_OK;
+}

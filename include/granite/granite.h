@@ -1,0 +1,92 @@
+/* granite embedding API: load a scenario, build a simulation, step it, read its state.
+ * Every function that can fail returns a gr_status and fills a gr_diag; none exits. */
+#ifndef GRANITE_GRANITE_H
+#define GRANITE_GRANITE_H
+
+#include <granite/plugin.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define GRANITE_VERSION "0.1.0"
+
+typedef struct gr_registry gr_registry;
+typedef struct gr_scenario gr_scenario;
+typedef struct gr_sim gr_sim;
+
+/* ---- plugins ---- */
+/* Scan the default search path (build tree or install prefix, then GRANITE_PLUGIN_PATH and
+ * LTDL_LIBRARY_PATH) plus extra_dirs (colon-separated, may be NULL) and index the plugins. */
+int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d);
+void gr_registry_close(gr_registry *reg);
+size_t gr_registry_count(const gr_registry *reg);
+const gr_plugin *gr_registry_plugin(const gr_registry *reg, size_t k, const char **file);
+const gr_plugin *gr_registry_find(const gr_registry *reg, gr_kind kind, const char *name,
+                                  const char **file);
+/* "a, b, c": the names of one kind, for error messages (static buffer owned by reg) */
+const char *gr_registry_names(gr_registry *reg, gr_kind kind);
+const char *gr_kind_name(gr_kind kind);
+int gr_kind_parse(const char *s, gr_kind *out);
+
+/* ---- scenarios ---- */
+/* path names the file for messages; text, when non-NULL, is parsed instead of reading path.
+ * sets are "key.path=value" overrides applied before validation. */
+int gr_scenario_load(const char *path, const char *text, const char *const *sets, int nsets,
+                     gr_scenario **out, gr_diag *d);
+void gr_scenario_free(gr_scenario *sc);
+
+/* ---- simulation ---- */
+typedef struct gr_run_options {
+    const char *out_dir;      /* NULL: no files written */
+    int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
+    int force;                /* run even when the time step is far above the critical one */
+    FILE *log;                /* where warnings and progress go (stderr if NULL) */
+} gr_run_options;
+
+int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, gr_sim **out,
+                  gr_diag *d);
+void gr_sim_destroy(gr_sim *sim);
+/* run every stage to its end */
+int gr_sim_run(gr_sim *sim, gr_diag *d);
+/* advance nsteps steps of the current stage */
+int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d);
+/* write the plugin chain, fields and passes to f (what `granite check` prints) */
+void gr_sim_describe(const gr_sim *sim, FILE *f);
+
+/* fields a scene may or may not allocate */
+typedef enum gr_field {
+    GR_FIELD_POSITION, GR_FIELD_VELOCITY, GR_FIELD_FORCE, GR_FIELD_OMEGA, GR_FIELD_TORQUE,
+    GR_FIELD_HISTORY, GR_FIELD_RADIUS, GR_FIELD_MASS, GR_FIELD_COUNT
+} gr_field;
+/* nonzero when the simulation allocated that field */
+int gr_sim_has_field(const gr_sim *sim, gr_field f);
+size_t gr_sim_count(const gr_sim *sim);
+int gr_sim_dim(const gr_sim *sim);
+double gr_sim_time(const gr_sim *sim);
+double gr_sim_dt(const gr_sim *sim);
+long gr_sim_steps(const gr_sim *sim);
+/* component axis of a field (NULL when not allocated); OMEGA/TORQUE in 2D: axis 2 only */
+const double *gr_sim_field(const gr_sim *sim, gr_field f, int axis);
+double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
+double gr_sim_kinetic_energy(const gr_sim *sim);
+double gr_sim_potential_energy(const gr_sim *sim);   /* gravity only */
+size_t gr_sim_contact_count(const gr_sim *sim);
+
+/* boundaries: totals of the last force evaluation */
+typedef struct gr_wall_stats {
+    const char *name;
+    int contacts;
+    double force[3];          /* total force of the particles on the wall */
+    double fn, ft;            /* sum f.n and sum f.t (n into the material, t the wall tangent) */
+    double torque;            /* about the scenario's moment point (z component) */
+    double height;            /* h': highest contact above the floor level */
+    double sigma_n, tau;      /* the paper's stresses */
+} gr_wall_stats;
+int gr_sim_wall_count(const gr_sim *sim);
+int gr_sim_wall_stats(const gr_sim *sim, int w, gr_wall_stats *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

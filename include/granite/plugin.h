@@ -1,0 +1,263 @@
+/* granite plugin ABI: the only header a plugin needs.
+ *
+ * A plugin shared object exports one function, gr_plugin_query(index), that returns
+ * descriptors by index until NULL, so one .so may hold several plugins (after LADSPA).
+ *
+ * Versioning: a descriptor opens with abi_major, abi_minor and struct_size. The core refuses
+ * another major, or a minor newer than its own. A minor bump only ever appends fields at the
+ * end of a struct; the core reads a later field only when struct_size says it is there
+ * (after SQLite's iVersion and LV2's size checks). A major bump may change anything.
+ *
+ * Data flow: the core computes contact geometry and relative velocities, packs contacts into
+ * a structure-of-arrays batch and calls each slot's compute once per batch, in the order
+ * normal -> damping -> tangential -> rolling. Plugins never touch particle arrays; they read
+ * the batch inputs and write the batch outputs, so their loops are alias-free.
+ */
+#ifndef GRANITE_PLUGIN_H
+#define GRANITE_PLUGIN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define GR_ABI_MAJOR 1
+#define GR_ABI_MINOR 0
+
+#if defined(_WIN32)
+#define GR_EXPORT __declspec(dllexport)
+#else
+#define GR_EXPORT __attribute__((visibility("default")))
+#endif
+
+/* ---- status and diagnostics ------------------------------------------------------------ */
+
+typedef enum gr_status {
+    GR_OK = 0,
+    GR_ERR_INVALID = 1,   /* bad input: scenario value, parameter, file contents */
+    GR_ERR_IO = 2,        /* a file could not be read or written */
+    GR_ERR_PLUGIN = 3,    /* a plugin could not be loaded or refused its inputs */
+    GR_ERR_NUMERIC = 4,   /* NaN, runaway energy, excessive overlap */
+    GR_ERR_NOMEM = 5,
+    GR_ERR_INTERRUPTED = 6
+} gr_status;
+
+#define GR_DIAG_MSG 1024
+/* Where a plugin or the core puts the reason for a failure. Plugins never print. */
+typedef struct gr_diag {
+    int status;
+    char msg[GR_DIAG_MSG];
+} gr_diag;
+
+/* ---- kinds and parameters -------------------------------------------------------------- */
+
+typedef enum gr_kind {
+    GR_KIND_NORMAL = 0,
+    GR_KIND_DAMPING = 1,
+    GR_KIND_TANGENTIAL = 2,
+    GR_KIND_ROLLING = 3,
+    GR_KIND_BOUNDARY = 4,
+    GR_KIND_COUNT
+} gr_kind;
+
+typedef enum gr_param_type {
+    GR_PARAM_DOUBLE = 0,
+    GR_PARAM_INT = 1,
+    GR_PARAM_BOOL = 2,
+    GR_PARAM_STRING = 3,
+    GR_PARAM_VECTOR = 4   /* a list of doubles, up to GR_PARAM_VEC_MAX */
+} gr_param_type;
+
+#define GR_PARAM_VEC_MAX 64
+
+/* One parameter a plugin accepts. The core parses scenario values against these, so all
+ * plugins report errors alike. min/max bound doubles, ints and each vector element; set
+ * min > max for no bound. A table of specs ends with an entry whose name is NULL. */
+typedef struct gr_param_spec {
+    const char *name;
+    gr_param_type type;
+    const char *unit;       /* "Pa", "1", "m/s" ... ; "1" for dimensionless */
+    double def;             /* default for DOUBLE/INT/BOOL */
+    const char *def_str;    /* default for STRING; NULL means required for STRING/VECTOR */
+    double min, max;
+    const char *doc;
+    int required;           /* nonzero: the scenario must give it (def ignored) */
+} gr_param_spec;
+
+typedef struct gr_value {
+    double num;             /* DOUBLE, INT, BOOL (0/1) */
+    const char *str;        /* STRING */
+    const double *vec;      /* VECTOR */
+    int vec_len;
+    int given;              /* nonzero when the scenario set it (not a default) */
+} gr_value;
+
+/* A material, as the scenario defines it. Plugins that need per-pair properties (Hertz's E*)
+ * read this table at create time and index it with the batch's material ids. */
+typedef struct gr_material {
+    const char *name;
+    double density;         /* kg/m^3 */
+    double young;           /* Pa */
+    double poisson;         /* 1 */
+} gr_material;
+
+/* What create() receives: the resolved parameter values in the order of the plugin's spec,
+ * plus the scene context. */
+typedef struct gr_params {
+    const gr_param_spec *spec;
+    const gr_value *v;       /* v[k] belongs to spec[k] */
+    int n;
+    int dim;                 /* 2 or 3 */
+    const gr_material *materials;
+    int n_materials;
+    double normal_exponent;  /* for damping laws: F_n ~ delta^p of the chain's normal law */
+    const char *where;       /* "scenarios/x.cfg:14" for messages */
+} gr_params;
+
+/* ---- needs and provides ---------------------------------------------------------------- */
+/* Inputs a slot reads beyond the always-present geometry (normal, overlap, normal velocity,
+ * effective radius and mass). The core checks at load time that every need is met by the
+ * core or an earlier slot, and computes only what some slot needs. */
+enum {
+    GR_NEED_OMEGA = 1u << 0,     /* relative angular velocity wr (needs spin integration) */
+    GR_NEED_VT = 1u << 1,        /* tangential relative velocity at the contact point */
+    GR_NEED_FN = 1u << 2,        /* normal force from the normal (and damping) slot */
+    GR_NEED_KN = 1u << 3,        /* normal tangent stiffness from the normal slot */
+    GR_NEED_MATERIAL = 1u << 4,  /* per-contact material ids mi, mj */
+    GR_NEED_FT = 1u << 5,        /* tangential force from the tangential slot */
+    GR_NEED_INERTIA = 1u << 6    /* effective moment of inertia ieff */
+};
+enum {
+    GR_PROVIDE_FN = 1u << 0,     /* writes fn */
+    GR_PROVIDE_KN = 1u << 1,     /* writes kn */
+    GR_PROVIDE_FT = 1u << 2,     /* writes ft (force on i, tangent plane) */
+    GR_PROVIDE_TORQUE = 1u << 3  /* writes mr (rolling torque on i; j gets -mr) */
+};
+
+/* ---- the contact batch ----------------------------------------------------------------- */
+/* Structure of arrays, n contacts. Component arrays are indexed [axis][contact]; in 2D the
+ * plane is (x, y), axis 2 of vectors is NULL, and rotation is about z, so angular
+ * quantities use only axis 2 (wr[0], wr[1], mr[0], mr[1] are NULL).
+ * Sign conventions: nrm points from j to i (towards i); overlap delta > 0; vn = (v_i - v_j).n
+ * (negative while approaching); vt, wr are i relative to j; forces and torques are those on
+ * i; the core applies the opposite to j. For a wall contact j < 0 and the wall moves with
+ * its surface velocity, already folded into vn and vt. */
+typedef struct gr_contact_batch {
+    size_t n;
+    int dim;
+    double dt;
+    double time;
+    const int32_t *i, *j;
+    const double *nrm[3];
+    const double *delta;
+    const double *vn;
+    const double *vt[3];      /* GR_NEED_VT */
+    const double *wr[3];      /* GR_NEED_OMEGA: w_i - w_j */
+    const double *reff;       /* r_i r_j / (r_i + r_j); r_i for a wall */
+    const double *meff;       /* m_i m_j / (m_i + m_j); m_i for a wall */
+    const double *ieff;       /* GR_NEED_INERTIA: I_i I_j / (I_i + I_j); I_i for a wall */
+    const int32_t *mi, *mj;   /* GR_NEED_MATERIAL */
+    /* per-contact state of this slot: state + k * state_stride bytes, state_size bytes each,
+     * zeroed when a contact starts; the core keeps it across steps and neighbour rebuilds */
+    void *state;
+    size_t state_stride;
+    /* outputs, zeroed by the core before the chain runs */
+    double *fn;               /* normal force magnitude on i along nrm (>0 repulsive) */
+    double *kn;               /* dFn/ddelta, for damping laws */
+    double *ft[3];            /* tangential force on i */
+    double *mr[3];            /* rolling torque on i */
+} gr_contact_batch;
+
+/* ---- boundaries ------------------------------------------------------------------------ */
+/* A boundary plugin (kind GR_KIND_BOUNDARY) returns, from extension(GR_EXT_BOUNDARY), a
+ * gr_boundary_ops. Its compute entry is unused (may be NULL); the core asks it for contacts
+ * with a batch of particles each step. The contact forces then go through the wall's own
+ * contact chain, with the surface velocity folded into the relative velocity. */
+#define GR_EXT_BOUNDARY "gr.boundary.v1"
+#define GR_EXT_NORMAL_INFO "gr.normal_info.v1"
+
+typedef struct gr_normal_info {
+    double exponent;          /* F ~ delta^exponent (1 linear, 1.5 Hertz) */
+} gr_normal_info;
+
+typedef struct gr_particle_view {
+    size_t n;
+    int dim;
+    const double *x[3];
+    const double *r;
+    double time;
+} gr_particle_view;
+
+/* One particle-wall contact found by a boundary. elem distinguishes the parts of a
+ * boundary (the fixed spheres of a rough floor) so each keeps its own contact history. */
+typedef struct gr_wall_hit {
+    int32_t p;                /* particle index in the view */
+    int32_t elem;
+    double nrm[3];            /* unit normal from the wall towards the particle centre */
+    double delta;             /* overlap > 0 */
+    double vsurf[3];          /* velocity of the wall surface at the contact point */
+    double tangent[3];        /* unit vector along the wall, for shear stress measurement */
+    double r_elem;            /* radius of curvature of the wall part, 0 for flat */
+    double cpoint[3];         /* contact point */
+} gr_wall_hit;
+
+typedef int (*gr_wall_emit)(void *ctx, const gr_wall_hit *hit);
+
+typedef struct gr_boundary_ops {
+    uint32_t struct_size;
+    /* report every contact of the view's particles with this boundary through emit */
+    int (*contacts)(void *self, const gr_particle_view *pv, gr_wall_emit emit, void *ctx,
+                    gr_diag *d);
+    /* where a particle counts as escaped: 1 if centre x is on the outer side, else 0 */
+    int (*outside)(void *self, const double *x, double r);
+    /* axis-aligned extent of the boundary (for the neighbour grid); may be NULL */
+    void (*bounds)(void *self, double lo[3], double hi[3]);
+    /* stress measurement: length over which the normal force is spread, see SPEC; 0 means
+     * "use the height of the highest contact" (side walls) */
+    double (*measure_length)(void *self);
+} gr_boundary_ops;
+
+/* ---- the descriptor -------------------------------------------------------------------- */
+typedef struct gr_plugin {
+    uint16_t abi_major, abi_minor;
+    uint32_t struct_size;
+    gr_kind kind;
+    const char *name;
+    const char *version;
+    const char *summary;
+    const gr_param_spec *params;   /* NULL-name terminated; may be NULL for none */
+    size_t state_size;             /* bytes of history per contact, 0 if none */
+    uint32_t needs, provides;
+    int (*create)(const gr_params *p, void **self, gr_diag *d);
+    void (*destroy)(void *self);
+    int (*compute)(void *self, gr_contact_batch *b, gr_diag *d);
+    const void *(*extension)(void *self, const char *name);   /* NULL or unknown: none */
+} gr_plugin;
+
+typedef const gr_plugin *(*gr_plugin_query_fn)(uint32_t index);
+#define GR_QUERY_SYMBOL "gr_plugin_query"
+
+/* Convenience for plugin authors: fills the first three fields with this header's version. */
+#define GR_PLUGIN_HEADER GR_ABI_MAJOR, GR_ABI_MINOR, (uint32_t)sizeof(gr_plugin)
+
+/* Convenience: write a formatted message into a diag (plugins never print). */
+#include <stdio.h>
+#include <stdarg.h>
+static inline int gr_diag_set(gr_diag *d, int status, const char *fmt, ...)
+{
+    if (d) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(d->msg, sizeof d->msg, fmt, ap);
+        va_end(ap);
+        d->status = status;
+    }
+    return status;
+}
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,259 @@
+/* Coulomb friction with a history spring (Cundall-Strack), optionally Mindlin-stiffened.
+ *
+ * The per-contact state is the tangential spring elongation s (3 doubles; 2 used in 2D).
+ * Each step:
+ *   1. rotate s into the current tangent plane, keeping its length, so that a contact
+ *      which rolls round a grain keeps its stored elastic energy instead of shedding the
+ *      normal component of s;
+ *   2. s += vt dt;
+ *   3. ft = -kt s - gamma_t vt;
+ *   4. if |ft| > mu |fn|, scale ft onto the cone and move s to the spring length that,
+ *      with the dashpot, gives exactly that force: s = -(ft + gamma_t vt) / kt. Keeping
+ *      the dashpot part out of s means the spring is never charged with viscous force, so
+ *      it does not spring back once the sliding stops (the LAMMPS granular update).
+ *
+ * Stiffness: a constant kt > 0, or kt = 0 for Mindlin's kt = 8 G* sqrt(R* delta) with
+ * 1/G* = 2 (2 - nu_i)(1 + nu_i) / E_i + 2 (2 - nu_j)(1 + nu_j) / E_j from the materials.
+ * 'E' and 'nu' override every material's values there, as in hertz, so the two laws can be
+ * switched together in stiffness studies; with a constant kt they would be ignored, so they
+ * are refused.
+ */
+#include <granite/plugin.h>
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+
+enum { P_MU, P_KT, P_GAMMA_T, P_E, P_NU };
+
+static const gr_param_spec spec[] = {
+    {"mu", GR_PARAM_DOUBLE, "1", 0.5, NULL, 0.0, -1.0, "sliding friction coefficient", 0},
+    {"kt", GR_PARAM_DOUBLE, "N/m", 0.0, NULL, 0.0, -1.0,
+     "tangential spring stiffness; 0 = Mindlin 8 G* sqrt(R* delta) from the materials", 0},
+    {"gamma_t", GR_PARAM_DOUBLE, "N s/m", 0.0, NULL, 0.0, -1.0, "tangential dashpot", 0},
+    {"E", GR_PARAM_DOUBLE, "Pa", 0.0, NULL, 0.0, -1.0,
+     "Young's modulus for every material in Mindlin's G* (only with kt = 0)", 0},
+    {"nu", GR_PARAM_DOUBLE, "1", 0.0, NULL, -1.0, 0.5,
+     "Poisson's ratio for every material in Mindlin's G* (only with kt = 0)", 0},
+    {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
+};
+
+typedef struct coulomb {
+    double mu, kt, gamma_t;
+    int n_mat;
+    double *g8;    /* NULL for constant kt, else 8 G* per pair, row-major n_mat x n_mat */
+} coulomb;
+
+static int invalid(const gr_params *p, gr_diag *d, const char *what, const char *mat,
+                   double value, const char *must)
+{
+    const char *w = p->where ? p->where : "";
+    const char *sep = p->where ? ": " : "";
+    if (mat)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': material '%s' has "
+                           "%s = %g (must be %s)", w, sep, mat, what, value, must);
+    return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': '%s' = %g (must be %s)",
+                       w, sep, what, value, must);
+}
+
+static int check_scalars(const gr_params *p, gr_diag *d)
+{
+    const gr_value *v = p->v;
+    if (!(v[P_MU].num >= 0.0))
+        return invalid(p, d, "mu", NULL, v[P_MU].num, ">= 0");
+    if (!(v[P_KT].num >= 0.0))
+        return invalid(p, d, "kt", NULL, v[P_KT].num, ">= 0 (0 = Mindlin)");
+    if (!(v[P_GAMMA_T].num >= 0.0))
+        return invalid(p, d, "gamma_t", NULL, v[P_GAMMA_T].num, ">= 0");
+    if (v[P_KT].num > 0.0 && v[P_E].given)
+        return invalid(p, d, "E", NULL, v[P_E].num, "unset when 'kt' > 0");
+    if (v[P_KT].num > 0.0 && v[P_NU].given)
+        return invalid(p, d, "nu", NULL, v[P_NU].num, "unset when 'kt' > 0");
+    if (v[P_E].given && !(v[P_E].num > 0.0))
+        return invalid(p, d, "E", NULL, v[P_E].num, "> 0");
+    if (v[P_NU].given && !(v[P_NU].num > -1.0 && v[P_NU].num <= 0.5))
+        return invalid(p, d, "nu", NULL, v[P_NU].num, "in (-1, 0.5]");
+    return GR_OK;
+}
+
+/* Shear compliances c = 2 (2 - nu)(1 + nu) / E, so that 1/G* = c_i + c_j. */
+static int compliances(const gr_params *p, double *c, int n, gr_diag *d)
+{
+    const gr_value *v = p->v;
+    for (int m = 0; m < n; m++) {
+        const gr_material *mat = m < p->n_materials ? &p->materials[m] : NULL;
+        const char *name = mat && mat->name ? mat->name : "?";
+        double e = v[P_E].given ? v[P_E].num : mat->young;
+        double nu = v[P_NU].given ? v[P_NU].num : mat->poisson;
+        if (!(e > 0.0))
+            return invalid(p, d, "E", name, e, "> 0");
+        if (!(nu > -1.0 && nu <= 0.5))
+            return invalid(p, d, "nu", name, nu, "in (-1, 0.5]");
+        c[m] = 2.0 * (2.0 - nu) * (1.0 + nu) / e;
+    }
+    return GR_OK;
+}
+
+static int mindlin_table(const gr_params *p, coulomb *c, gr_diag *d)
+{
+    const char *w = p->where ? p->where : "", *sep = p->where ? ": " : "";
+    if (p->n_materials < 1 && !(p->v[P_E].given && p->v[P_NU].given))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': 'kt' = 0 (Mindlin) "
+                           "needs materials, or both 'E' and 'nu'", w, sep);
+    int n = p->n_materials > 0 ? p->n_materials : 1;
+    double *comp = malloc((size_t)n * sizeof *comp);
+    c->g8 = malloc((size_t)n * (size_t)n * sizeof *c->g8);
+    if (!comp || !c->g8) {
+        free(comp);
+        return gr_diag_set(d, GR_ERR_NOMEM, "tangential 'coulomb': out of memory");
+    }
+    int rc = compliances(p, comp, n, d);
+    for (int a = 0; rc == GR_OK && a < n; a++)
+        for (int b = 0; b < n; b++)
+            c->g8[a * n + b] = 8.0 / (comp[a] + comp[b]);
+    free(comp);
+    c->n_mat = n;
+    return rc;
+}
+
+static void destroy(void *self)
+{
+    coulomb *c = self;
+    if (c)
+        free(c->g8);
+    free(c);
+}
+
+static int create(const gr_params *p, void **self, gr_diag *d)
+{
+    int rc = check_scalars(p, d);
+    if (rc != GR_OK)
+        return rc;
+    coulomb *c = calloc(1, sizeof *c);
+    if (!c)
+        return gr_diag_set(d, GR_ERR_NOMEM, "tangential 'coulomb': out of memory");
+    c->mu = p->v[P_MU].num;
+    c->kt = p->v[P_KT].num;
+    c->gamma_t = p->v[P_GAMMA_T].num;
+    if (c->kt == 0.0 && (rc = mindlin_table(p, c, d)) != GR_OK) {
+        destroy(c);
+        return rc;
+    }
+    *self = c;
+    return GR_OK;
+}
+
+/* One contact's update (steps 1-4 above) on 3-vectors; 2D callers pass zero z parts,
+ * which stay zero. Written without branches (selects only, divisions done up front) so
+ * that the loops calling it can be if-converted and vectorised. */
+static inline void slide(double s[3], const double nv[3], const double v[3], double kt,
+                         double mu_fn, double gt, double dt, double f[3])
+{
+    double old2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    double sn = s[0] * nv[0] + s[1] * nv[1] + s[2] * nv[2];
+    for (int a = 0; a < 3; a++)
+        s[a] -= sn * nv[a];
+    double new2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    /* DBL_MIN keeps 0/0 out when s lay along the new normal: then s is 0 and stays 0 */
+    double keep = sqrt(old2 / (new2 + DBL_MIN));
+    for (int a = 0; a < 3; a++) {
+        s[a] = s[a] * keep + v[a] * dt;
+        f[a] = -kt * s[a] - gt * v[a];
+    }
+    double f2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+    double r = mu_fn / sqrt(f2 + DBL_MIN);
+    double scale = r < 1.0 ? r : 1.0;
+    /* s = -(scale f + gt v) / kt, written so that s stays bit-identical while sticking;
+     * kt is 0 only for a Mindlin contact at zero overlap, where there is no spring */
+    double inv_kt = 1.0 / kt;
+    double back = kt > 0.0 ? (scale - 1.0) * gt * inv_kt : 0.0;
+    for (int a = 0; a < 3; a++) {
+        f[a] *= scale;
+        s[a] = scale * s[a] + back * v[a];
+    }
+}
+
+static double *slot(const gr_contact_batch *b, size_t k)
+{
+    return (double *)((char *)b->state + k * b->state_stride);
+}
+
+/* kt for contact k: constant, or Mindlin from the pair table. 'mindlin' is a literal at
+ * each call site, so the test folds away in each copy of the loops. */
+static inline double stiffness(const coulomb *c, const gr_contact_batch *b, size_t k,
+                               int mindlin)
+{
+    if (!mindlin)
+        return c->kt;
+    return c->g8[b->mi[k] * c->n_mat + b->mj[k]] * sqrt(b->reff[k] * b->delta[k]);
+}
+
+static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
+{
+    const size_t n = b->n;
+    const double mu = c->mu, gt = c->gamma_t, dt = b->dt;
+    const double *restrict n0 = b->nrm[0], *restrict n1 = b->nrm[1], *restrict n2 = b->nrm[2];
+    const double *restrict v0 = b->vt[0], *restrict v1 = b->vt[1], *restrict v2 = b->vt[2];
+    const double *restrict fn = b->fn;
+    double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1], *restrict f2 = b->ft[2];
+    for (size_t k = 0; k < n; k++) {
+        double nv[3] = {n0[k], n1[k], n2[k]}, v[3] = {v0[k], v1[k], v2[k]}, f[3];
+        slide(slot(b, k), nv, v, stiffness(c, b, k, mindlin), mu * fabs(fn[k]), gt, dt, f);
+        f0[k] = f[0];
+        f1[k] = f[1];
+        f2[k] = f[2];
+    }
+}
+
+/* 2D: axis 2 arrays are NULL; s[2] stays zero because nv[2] and v[2] are. */
+static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
+{
+    const size_t n = b->n;
+    const double mu = c->mu, gt = c->gamma_t, dt = b->dt;
+    const double *restrict n0 = b->nrm[0], *restrict n1 = b->nrm[1];
+    const double *restrict v0 = b->vt[0], *restrict v1 = b->vt[1];
+    const double *restrict fn = b->fn;
+    double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1];
+    for (size_t k = 0; k < n; k++) {
+        double nv[3] = {n0[k], n1[k], 0.0}, v[3] = {v0[k], v1[k], 0.0}, f[3];
+        slide(slot(b, k), nv, v, stiffness(c, b, k, mindlin), mu * fabs(fn[k]), gt, dt, f);
+        f0[k] = f[0];
+        f1[k] = f[1];
+    }
+}
+
+static int compute(void *self, gr_contact_batch *b, gr_diag *d)
+{
+    (void)d;
+    const coulomb *c = self;
+    if (b->dim == 2 && c->g8)
+        compute2(c, b, 1);
+    else if (b->dim == 2)
+        compute2(c, b, 0);
+    else if (c->g8)
+        compute3(c, b, 1);
+    else
+        compute3(c, b, 0);
+    return GR_OK;
+}
+
+static const gr_plugin plugin = {
+    GR_PLUGIN_HEADER,
+    GR_KIND_TANGENTIAL,
+    "coulomb",
+    "1.0",
+    "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot",
+    spec,
+    3 * sizeof(double),
+    GR_NEED_VT | GR_NEED_FN | GR_NEED_MATERIAL,
+    GR_PROVIDE_FT,
+    create,
+    destroy,
+    compute,
+    NULL
+};
+
+GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
+{
+    return index == 0 ? &plugin : NULL;
+}

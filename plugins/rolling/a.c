@@ -1,0 +1,169 @@
+/* Rolling resistance "a": constant directional torque (CDT).
+ *
+ *   M = -w_hat * mu_r * r* * |F_n|,   w = rolling part of w_i - w_j
+ *
+ * Ai, Chen, Rotter & Ooi, "Assessment of rolling resistance models in discrete element
+ * simulations", Powder Technology 206 (2011) 269-282, model type A; the reference problem's
+ * eq. (3) (after Zhou et al. 1999). LIGGGHTS ("rolling_friction cdt") uses the same law and,
+ * as here, drops the twisting part (w.n) n before taking the direction.
+ *
+ * The raw law is a sign function of w: at rest it flips every step and makes the particle
+ * jitter. The optional clamp caps |M| at ieff |w| / dt, the torque that brings the relative
+ * rolling to zero in one step (d(w_i - w_j)/dt = M / ieff for a torque pair +M on i, -M on j),
+ * so the torque can stop a rotation but never reverse it.
+ */
+#include <granite/plugin.h>
+
+#include <math.h>
+#include <stdlib.h>
+
+typedef struct model {
+    double mu_r;
+    int clamp;
+} model;
+
+/* A rolling part below this fraction of |w| is round-off of the projection of a pure twist;
+ * its direction is noise, so it gets no torque. */
+#define ROLL_EPS2 1e-24
+
+static const gr_param_spec params[] = {
+    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, INFINITY,
+     "rolling resistance coefficient, tan of the steepest incline a sphere rests on "
+     "(0.364 = tan 20 deg, the reference problem). The torque magnitude is "
+     "mu_r * r* * |F_n| with r* = r_i r_j / (r_i + r_j) (r_i at a wall); 0 turns the law off.",
+     0},
+    {"clamp", GR_PARAM_BOOL, "1", 1.0, NULL, 0.0, 1.0,
+     "true: cap |M| at ieff * |w_roll| / dt so the torque never reverses the relative rolling "
+     "within one step and a particle at rest stays at rest. false: the raw law of Ai et al. "
+     "model A; at rest its torque flips sign every step, so the relative spin of a resting "
+     "pair oscillates about zero with a step of about mu_r r* |F_n| dt / ieff. That is the "
+     "documented behaviour of the raw law, not a bug.",
+     0},
+    {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
+};
+
+enum { P_MU_R, P_CLAMP, P_COUNT };
+
+static int create(const gr_params *p, void **self, gr_diag *d)
+{
+    if (p->n < P_COUNT)
+        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: rolling 'a': expected %d parameters, got %d",
+                           p->where ? p->where : "?", P_COUNT, p->n);
+    model *m = malloc(sizeof *m);
+    if (!m)
+        return gr_diag_set(d, GR_ERR_NOMEM, "rolling 'a': out of memory");
+    m->mu_r = p->v[P_MU_R].num;
+    m->clamp = p->v[P_CLAMP].num != 0.0;
+    *self = m;
+    return GR_OK;
+}
+
+static void destroy(void *self)
+{
+    free(self);
+}
+
+/* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
+static int check_batch(const model *m, const gr_contact_batch *b, gr_diag *d)
+{
+    int ok = b->fn && b->reff && b->wr[2] && b->mr[2];
+    if (b->dim == 3)
+        ok = ok && b->wr[0] && b->wr[1] && b->mr[0] && b->mr[1] && b->nrm[0] && b->nrm[1] &&
+             b->nrm[2];
+    ok = ok && b->ieff;   /* read even without clamp, to keep the loops branch-free */
+    if (!ok)
+        return gr_diag_set(d, GR_ERR_PLUGIN, "rolling 'a': batch lacks an input or output array "
+                           "(dim %d)", b->dim);
+    if (m->clamp && !(b->dt > 0.0))
+        return gr_diag_set(d, GR_ERR_INVALID, "rolling 'a': clamp needs dt > 0 (got %g)", b->dt);
+    return GR_OK;
+}
+
+/* 2D: rotation is about z only, and z is always perpendicular to the in-plane normal, so all
+ * of wr[2] is rolling. */
+static void run_2d(const model *m, gr_contact_batch *b)
+{
+    const size_t n = b->n;
+    const double mu = m->mu_r, inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
+    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
+    const double no_cap = m->clamp ? 0.0 : INFINITY;
+    const double *restrict w = b->wr[2];
+    const double *restrict fn = b->fn;
+    const double *restrict r = b->reff;
+    const double *restrict ie = b->ieff;
+    double *restrict mz = b->mr[2];
+
+    for (size_t k = 0; k < n; k++) {
+        const double raw = mu * r[k] * fabs(fn[k]);
+        const double cap = ie[k] * fabs(w[k]) * inv_dt + no_cap;
+        const double t = cap < raw ? cap : raw;   /* a select, not fmin: vectorises */
+        mz[k] = w[k] != 0.0 ? -copysign(t, w[k]) : 0.0;   /* none at exact rest */
+    }
+}
+
+static void run_3d(const model *m, gr_contact_batch *b)
+{
+    const size_t n = b->n;
+    const double mu = m->mu_r, inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
+    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
+    const double no_cap = m->clamp ? 0.0 : INFINITY;
+    const double *restrict wx = b->wr[0], *restrict wy = b->wr[1], *restrict wz = b->wr[2];
+    const double *restrict nx = b->nrm[0], *restrict ny = b->nrm[1], *restrict nz = b->nrm[2];
+    const double *restrict fn = b->fn;
+    const double *restrict r = b->reff;
+    const double *restrict ie = b->ieff;
+    double *restrict mx = b->mr[0], *restrict my = b->mr[1], *restrict mz = b->mr[2];
+
+    for (size_t k = 0; k < n; k++) {
+        const double wn = wx[k] * nx[k] + wy[k] * ny[k] + wz[k] * nz[k];
+        const double rx = wx[k] - wn * nx[k], ry = wy[k] - wn * ny[k], rz = wz[k] - wn * nz[k];
+        const double roll2 = rx * rx + ry * ry + rz * rz;
+        const double full2 = wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k];
+        const double len = sqrt(roll2);
+        const double raw = mu * r[k] * fabs(fn[k]);
+        const double cap = ie[k] * len * inv_dt + no_cap;
+        const double t = cap < raw ? cap : raw;
+        /* exact rest (0 > 0 is false) and twist round-off get no torque; selects, not a
+         * guarded division, so the loop stays branch-free */
+        const double tk = roll2 > ROLL_EPS2 * full2 ? t : 0.0;
+        const double s = tk / (len > 0.0 ? len : 1.0);
+        mx[k] = -s * rx;
+        my[k] = -s * ry;
+        mz[k] = -s * rz;
+    }
+}
+
+static int compute(void *self, gr_contact_batch *b, gr_diag *d)
+{
+    const model *m = self;
+    int rc = check_batch(m, b, d);
+    if (rc != GR_OK)
+        return rc;
+    if (b->dim == 2)
+        run_2d(m, b);
+    else
+        run_3d(m, b);
+    return GR_OK;
+}
+
+static const gr_plugin descriptor = {
+    GR_PLUGIN_HEADER,
+    .kind = GR_KIND_ROLLING,
+    .name = "a",
+    .version = "1.0.0",
+    .summary = "constant directional torque, M = -w_hat mu_r r* |F_n| (Ai et al. 2011 model A; "
+               "reference problem eq. 3), optionally clamped so it never reverses rolling",
+    .params = params,
+    .state_size = 0,
+    .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_INERTIA,
+    .provides = GR_PROVIDE_TORQUE,
+    .create = create,
+    .destroy = destroy,
+    .compute = compute,
+    .extension = NULL,
+};
+
+GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
+{
+    return index == 0 ? &descriptor : NULL;
+}

@@ -1,0 +1,40 @@
+# Every tests/test_*.c is a cmocka executable registered with ctest; every
+# tests/fixtures/plugins/*.c is a plugin module built into its own folder
+# (${CMAKE_BINARY_DIR}/tests/plugins/<stem>/) so a test can put exactly it on the path.
+add_library(gr_test_support STATIC support.c)
+target_include_directories(gr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMOCKA_INCLUDE})
+target_link_libraries(gr_test_support PUBLIC granite ${CMOCKA_LIB} ${MATH_LIB})
+target_compile_definitions(gr_test_support PUBLIC
+  GR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GR_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  GR_CLI="$<TARGET_FILE:granite_cli>"
+  GR_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins")
+
+file(GLOB GR_FIXTURE_PLUGINS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/plugins/*.c)
+set(GR_FIXTURE_TARGETS)
+foreach(src ${GR_FIXTURE_PLUGINS})
+  get_filename_component(stem ${src} NAME_WE)
+  add_library(fixture_${stem} MODULE ${src})
+  target_include_directories(fixture_${stem} PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  set_target_properties(fixture_${stem} PROPERTIES PREFIX "" OUTPUT_NAME "${stem}"
+    C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/plugins/${stem})
+  target_link_libraries(fixture_${stem} PRIVATE ${MATH_LIB})
+  list(APPEND GR_FIXTURE_TARGETS fixture_${stem})
+endforeach()
+
+file(GLOB GR_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(src ${GR_TESTS})
+  get_filename_component(stem ${src} NAME_WE)
+  add_executable(${stem} ${src})
+  target_link_libraries(${stem} PRIVATE gr_test_support)
+  if(GR_FIXTURE_TARGETS)
+    add_dependencies(${stem} ${GR_FIXTURE_TARGETS})
+  endif()
+  add_dependencies(${stem} granite_cli)
+  add_test(NAME ${stem} COMMAND ${stem})
+  # plugins are found through the build tree, never through the user's environment
+  set_tests_properties(${stem} PROPERTIES
+    ENVIRONMENT "GRANITE_PLUGIN_PATH=;LTDL_LIBRARY_PATH=;CMOCKA_MESSAGE_OUTPUT=stdout"
+    TIMEOUT 600)
+endforeach()
