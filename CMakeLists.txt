@@ -38,10 +38,17 @@ find_library(MATH_LIB m)
 
 set(GR_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/plugins)
 set(GR_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_FULL_LIBDIR}/granite/plugins)
+# Install rules take the prefix-relative form, so `cmake --install --prefix P` puts plugins
+# under P; the loader finds them relative to libgranite or the executable (see loader.c).
+set(GR_PLUGIN_INSTALL_SUBDIR ${CMAKE_INSTALL_LIBDIR}/granite/plugins)
+file(RELATIVE_PATH GR_PLUGIN_REL_LIBDIR ${CMAKE_INSTALL_FULL_LIBDIR} ${GR_PLUGIN_INSTALL_DIR})
+file(RELATIVE_PATH GR_PLUGIN_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${GR_PLUGIN_INSTALL_DIR})
+file(RELATIVE_PATH GR_LIB_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
 
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(plugins)
+include(cmake/package.cmake)   # graniteConfig.cmake, granite.pc: the plugin SDK
 if(GRANITE_TESTS)
   gr_require_lib(CMOCKA cmocka.h cmocka libcmocka-dev)
   enable_testing()

@@ -16,6 +16,8 @@ static void usage(FILE *f)
             "                                                 chain, fields and passes\n"
             "  plugins [--kind KIND] [NAME]                   list plugins, or show one's\n"
             "                                                 parameters\n"
+            "  plugin-check FILE.so [--params TEXT]           test a plugin file against the ABI\n"
+            "  ab SCENARIO --a key=value --b key=value...     run variants, tabulate them\n"
             "\n"
             "every command takes --help; granite --version prints the version.\n"
             "\n"
@@ -45,6 +47,10 @@ int main(int argc, char **argv)
         return cmd_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "plugins"))
         return cmd_plugins(argc - 1, argv + 1);
+    if (!strcmp(cmd, "plugin-check"))
+        return cmd_plugin_check(argc - 1, argv + 1);
+    if (!strcmp(cmd, "ab"))
+        return cmd_ab(argc - 1, argv + 1);
     fprintf(stderr, "granite: unknown command '%s' (try granite --help)\n", cmd);
     return EXIT_USAGE;
 }

@@ -91,6 +91,8 @@ typedef struct gr_neigh {
     size_t builds;
 } gr_neigh;
 int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_diag *d);
+int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
+                     gr_diag *d);
 bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
 void gr_neigh_free(gr_neigh *nb);
 
@@ -114,6 +116,7 @@ typedef struct gr_wall {
     size_t nkeys, capkeys;
     gr_wall_stats stats;
     double floor_level;
+    long escaped;              /* particles deleted after escaping through it, whole run */
 } gr_wall;
 
 /* ---- the simulation ------------------------------------------------------------------- */
@@ -131,6 +134,8 @@ typedef struct gr_batch_buf {
     double tan_[3][GR_BATCH];
 } gr_batch_buf;
 
+typedef struct gr_record gr_record;
+
 typedef struct gr_stage {
     char *name;
     double duration;
@@ -139,6 +144,7 @@ typedef struct gr_stage {
     bool has_delete_above;
     double delete_above;
     int layers;                /* colour in this many horizontal layers after the stage; 0 off */
+    int cache;                 /* save the state at the end; reuse it while unchanged */
     const config_setting_t *walls;   /* per-wall overrides applied at the stage start */
 } gr_stage;
 
@@ -177,6 +183,14 @@ struct gr_sim {
     int vtk;
     double wall_start;
     bool interrupted;
+    gr_record *rec;            /* figures and report of the recorded stage */
+    bool any_stage_walls;      /* some stage overrides wall parameters */
+    bool forces_valid;         /* f and t belong to the current state */
+    double skin;               /* absolute neighbour skin (m) */
+    /* tunnelling: every check_every steps (0 never) particles outside a wall stop the run,
+     * or with escape_delete are removed (scenario group boundary = {escape; check_every;}) */
+    long check_every;
+    bool escape_delete;
 };
 
 int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,
@@ -190,6 +204,8 @@ int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
 int gr_walls_create(gr_sim *sim, gr_diag *d);
 int gr_walls_compute(gr_sim *sim, gr_diag *d);
 void gr_walls_free(gr_sim *sim);
+int gr_walls_escapes(gr_sim *sim, long step, gr_diag *d);
+int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d);
 int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d);
 int gr_generate_particles(gr_sim *sim, gr_diag *d);
 void gr_batch_bind(gr_batch_buf *bb, int dim);
@@ -198,6 +214,22 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
 int gr_output_open(gr_sim *sim, gr_diag *d);
 int gr_output_write(gr_sim *sim, gr_diag *d);
 void gr_output_close(gr_sim *sim);
+void gr_cache_path(const gr_sim *sim, int stage, char *buf, size_t n);
+int gr_cache_try_load(gr_sim *sim, gr_diag *d);
+int gr_cache_save(gr_sim *sim, int stage, gr_diag *d);
+int gr_record_begin(gr_sim *sim, gr_diag *d);
+int gr_record_sample(gr_sim *sim, gr_diag *d);
+int gr_record_finish(gr_sim *sim, gr_diag *d);
+void gr_record_free(gr_sim *sim);
+int gr_fig_layers(const gr_particles *p, const double box[4], const char *caption,
+                  const char *path, int w, int h, gr_diag *d);
+int gr_fig_tracks(const double *xy, int ntrack, int nsamp, const double box[4],
+                  const char *caption, const char *path, int w, int h, gr_diag *d);
+int gr_fig_stresses(const double *t, int n, const double *const *sn, const double *const *tau,
+                    const char *const *names, int ns, double weight, const char *path, int w,
+                    int h, gr_diag *d);
+int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d);
+int gr_checkpoint_read(gr_sim *sim, const char *path, gr_diag *d);
 int gr_output_vtk(const gr_sim *sim, const char *path, gr_diag *d);
 
 #endif

@@ -1,8 +1,11 @@
 /* Plugin loader: the only user of ltdl.h. Scans the search path, validates every
  * descriptor against the ABI, and indexes plugins by (kind, name). */
+#define _GNU_SOURCE   /* dladdr: where libgranite itself lives, for a relocated install */
 #include "internal.h"
 
 #include <dirent.h>
+#include <dlfcn.h>
+#include <errno.h>
 #include <limits.h>
 #include <ltdl.h>
 #include <stdlib.h>
@@ -18,6 +21,14 @@
 #endif
 #ifndef GR_BUILD_ROOT
 #define GR_BUILD_ROOT ""
+#endif
+/* the install's plugin folder relative to its libdir and bindir, worked out at configure
+ * time, so that an install copied or installed into another prefix finds its own plugins */
+#ifndef GR_PLUGIN_REL_LIBDIR
+#define GR_PLUGIN_REL_LIBDIR ""
+#endif
+#ifndef GR_PLUGIN_REL_BINDIR
+#define GR_PLUGIN_REL_BINDIR ""
 #endif
 
 typedef struct entry {
@@ -64,9 +75,12 @@ static int check_desc(const gr_plugin *p, const char *file, gr_diag *d)
                            "(upgrade granite)",
                            file, p->abi_major, p->abi_minor, GR_ABI_MAJOR, GR_ABI_MINOR);
     /* an older minor may have a shorter descriptor; all fields of 1.0 are required */
-    if (p->struct_size < offsetof(gr_plugin, extension) + sizeof p->extension)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: descriptor struct_size %u is too small",
-                           file, p->struct_size);
+    size_t need = offsetof(gr_plugin, extension) + sizeof p->extension;
+    if (p->struct_size < need)
+        return gr_diag_set(d, GR_ERR_PLUGIN,
+                           "%s: descriptor struct_size %u is too small (ABI %u.%u needs at "
+                           "least %zu bytes)", file, p->struct_size, p->abi_major, p->abi_minor,
+                           need);
     const char *name = p->name ? p->name : "(no name)";
     if ((unsigned)p->kind >= GR_KIND_COUNT)
         return gr_diag_set(d, GR_ERR_PLUGIN, "%s: plugin '%s' has unknown kind %d", file, name,
@@ -209,18 +223,43 @@ static int scan_list(gr_registry *reg, const char *list, gr_diag *d)
     return rc;
 }
 
+static int is_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/* rel joined to the folder of file, into out; 0 when that folder does not exist */
+static int sibling_dir(const char *file, const char *rel, char *out, size_t n)
+{
+    const char *slash = strrchr(file, '/');
+    if (!*rel || !slash)
+        return 0;
+    int w = snprintf(out, n, "%.*s/%s", (int)(slash - file), file, rel);
+    return w > 0 && (size_t)w < n && is_dir(out);
+}
+
 /* The bundled plugins come from the build tree when this binary runs from it, else from the
- * install prefix: never both, or every bundled plugin would be found twice. */
-static const char *bundled_dir(void)
+ * install the running code belongs to: beside libgranite (which also serves embedders),
+ * beside the executable, and last the prefix compiled in. Only one of these, or every
+ * bundled plugin would be found twice. */
+static const char *bundled_dir(char *buf, size_t n)
 {
     char exe[PATH_MAX];
     ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (len > 0 && *GR_BUILD_ROOT) {
+    if (len > 0) {
         exe[len] = 0;
         size_t rl = strlen(GR_BUILD_ROOT);
-        if (strncmp(exe, GR_BUILD_ROOT, rl) == 0 && exe[rl] == '/')
+        if (rl && strncmp(exe, GR_BUILD_ROOT, rl) == 0 && exe[rl] == '/')
             return GR_PLUGIN_BUILD_DIR;
     }
+    Dl_info info;
+    char lib[PATH_MAX];
+    if (dladdr((void *)(uintptr_t)gr_registry_open, &info) && info.dli_fname &&
+        realpath(info.dli_fname, lib) && sibling_dir(lib, GR_PLUGIN_REL_LIBDIR, buf, n))
+        return buf;
+    if (len > 0 && sibling_dir(exe, GR_PLUGIN_REL_BINDIR, buf, n))
+        return buf;
     return GR_PLUGIN_INSTALL_DIR;
 }
 
@@ -232,7 +271,8 @@ int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d)
     gr_registry *reg = calloc(1, sizeof *reg);
     if (!reg)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-    int rc = scan_list(reg, bundled_dir(), d);
+    char dir[PATH_MAX];
+    int rc = scan_list(reg, bundled_dir(dir, sizeof dir), d);
     if (!rc)
         rc = scan_list(reg, getenv("GRANITE_PLUGIN_PATH"), d);
     if (!rc)
@@ -300,4 +340,115 @@ const char *gr_registry_names(gr_registry *reg, gr_kind kind)
     if (!len)
         snprintf(reg->names, sizeof reg->names, "none installed");
     return reg->names;
+}
+
+/* A registry of one file's plugins, through the same validation as a scan; nothing from the
+ * search path, so a plugin under test is never shadowed or confused with a bundled one. */
+int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d)
+{
+    *out = NULL;
+    char real[PATH_MAX];
+    if (!file || !realpath(file, real))
+        return gr_diag_set(d, GR_ERR_IO, "%s: cannot open plugin: %s", file ? file : "(null)",
+                           strerror(errno));
+    if (lt_dlinit() != 0)
+        return gr_diag_set(d, GR_ERR_PLUGIN, "libltdl failed to start: %s", lt_dlerror());
+    gr_registry *reg = calloc(1, sizeof *reg);
+    if (!reg) {
+        lt_dlexit();
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
+    int rc = load_file(reg, real, d);
+    if (rc) {
+        gr_registry_close(reg);
+        return rc;
+    }
+    *out = reg;
+    return GR_OK;
+}
+
+/* ---- one plugin instance outside a simulation ------------------------------------------ */
+
+struct gr_instance {
+    const gr_plugin *desc;
+    gr_scenario *sc;        /* owns the strings the parsed values point into */
+    gr_value *values;
+    int nvalues;
+    void *self;
+};
+
+void gr_instance_destroy(gr_instance *in)
+{
+    if (!in)
+        return;
+    if (in->self && in->desc->destroy)
+        in->desc->destroy(in->self);
+    gr_params_free(in->values, in->nvalues);
+    gr_scenario_free(in->sc);
+    free(in);
+}
+
+void *gr_instance_self(const gr_instance *in)
+{
+    return in ? in->self : NULL;
+}
+
+/* The parameters go through the parser a scenario slot goes through, so a refusal here is
+ * the refusal a scenario would get. The text is wrapped on its own first line so that line
+ * numbers in messages are those of params. */
+static int instance_parse(gr_instance *in, const char *params, const char *path, char *where,
+                          size_t nwhere, gr_diag *d)
+{
+    const char *body = params ? params : "";
+    size_t len = strlen(body) + 32;
+    char *text = malloc(len);
+    if (!text)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    snprintf(text, len, "params = { %s\n};\n", body);
+    int rc = gr_scenario_load(path, text, NULL, 0, &in->sc, d);
+    free(text);
+    if (rc)
+        return rc;
+    const config_setting_t *g = config_lookup(&in->sc->cfg, "params");
+    char who[256];
+    snprintf(who, sizeof who, "%s '%s'", gr_kind_name(in->desc->kind), in->desc->name);
+    gr_scenario_where(in->sc, g, where, nwhere);
+    return gr_params_parse(in->desc->params, g, NULL, in->sc, who, &in->values, &in->nvalues,
+                           d);
+}
+
+int gr_plugin_instantiate(const gr_plugin *desc, const char *params, const gr_params *ctx,
+                          gr_instance **out, gr_diag *d)
+{
+    *out = NULL;
+    gr_instance *in = calloc(1, sizeof *in);
+    if (!in)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    in->desc = desc;
+    gr_params p = {.dim = 3, .normal_exponent = 1.5};
+    if (ctx)
+        p = *ctx;
+    char where[600];
+    int rc = instance_parse(in, params, p.where ? p.where : "<parameters>", where,
+                            sizeof where, d);
+    if (!rc) {
+        p.spec = desc->params;
+        p.v = in->values;
+        p.n = in->nvalues;
+        p.where = where;
+        d->status = 0;
+        d->msg[0] = 0;
+        rc = desc->create(&p, &in->self, d);
+        if (rc && !d->msg[0])
+            gr_diag_set(d, GR_ERR_PLUGIN, "%s: %s '%s': create failed (code %d)", where,
+                        gr_kind_name(desc->kind), desc->name, rc);
+        if (rc)
+            in->self = NULL;   /* a failed create owns nothing we may destroy */
+    }
+    if (rc) {
+        gr_instance_destroy(in);
+        return rc;
+    }
+    *out = in;
+    return GR_OK;
 }

@@ -222,3 +222,40 @@ void gr_neigh_free(gr_neigh *nb)
     free(nb->touch);
     memset(nb, 0, sizeof *nb);
 }
+
+/* Particles were removed (kill[i] != 0) and the rest renumbered in order: renumber the list
+ * the same way so contact history survives the deletion. Order is kept, so rows stay
+ * sorted and the list remains a valid "old list" for the next build. */
+int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
+                     gr_diag *d)
+{
+    if (!nb->start || nb->nrows != n_old)
+        return GR_OK;
+    int32_t *map = malloc((n_old + 1) * sizeof *map);
+    if (!map)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    int32_t next = 0;
+    for (size_t i = 0; i < n_old; i++)
+        map[i] = kill[i] ? -1 : next++;
+    size_t out = 0, row = 0;
+    for (size_t i = 0; i < n_old; i++) {
+        size_t a = nb->start[i], b = nb->start[i + 1];
+        if (kill[i])
+            continue;
+        nb->start[row] = out;
+        for (size_t k = a; k < b; k++) {
+            if (map[nb->j[k]] < 0)
+                continue;
+            nb->j[out] = map[nb->j[k]];
+            nb->touch[out] = nb->touch[k];
+            memmove(nb->hist + out * state_size, nb->hist + k * state_size, state_size);
+            out++;
+        }
+        row++;
+    }
+    nb->start[row] = out;
+    nb->nrows = row;
+    nb->npairs = out;
+    free(map);
+    return GR_OK;
+}

@@ -33,7 +33,8 @@ static int read_out_cfg(gr_sim *sim, out_cfg *oc, gr_diag *d)
     oc->every = 0;
     oc->vtk = 1;
     oc->walls = 1;
-    int rc = gr_check_keys(sim, o, "every,vtk,walls", "output", d);
+    int rc = gr_check_keys(sim, o, "every,vtk,walls,figures,snapshots,picture_size,record", "output",
+                           d);
     if (!rc)
         rc = gr_get_number(sim, o, "every", 0, 1e300, &oc->every, d);
     if (o) {
@@ -68,7 +69,7 @@ int gr_output_open(gr_sim *sim, gr_diag *d)
     fprintf(sim->wall_csv, "# granite wall measurement; sigma_n = sum(f.n)/L, tau = sum(f.t)/L,"
             " L = measure length or h' (height of the highest contact); per unit depth\n");
     fprintf(sim->wall_csv, "time_s,stage,wall,contacts,fn_sum_N,ft_sum_N,fx_N,fy_N,torque_Nm,"
-            "height_m,sigma_n_N_per_m,tau_N_per_m\n");
+            "height_m,sigma_n_N_per_m,tau_N_per_m,escaped\n");
     return GR_OK;
 }
 
@@ -76,10 +77,11 @@ static void write_walls(gr_sim *sim)
 {
     for (int k = 0; k < sim->nwalls; k++) {
         const gr_wall_stats *s = &sim->walls[k].stats;
-        fprintf(sim->wall_csv, "%.9g,%s,%s,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+        fprintf(sim->wall_csv, "%.9g,%s,%s,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%ld\n",
                 sim->time, sim->stages[sim->stage < sim->nstages ? sim->stage
                                        : sim->nstages - 1].name, s->name, s->contacts, s->fn,
-                s->ft, s->force[0], s->force[1], s->torque, s->height, s->sigma_n, s->tau);
+                s->ft, s->force[0], s->force[1], s->torque, s->height, s->sigma_n, s->tau,
+                s->escaped);
     }
     fflush(sim->wall_csv);
 }
@@ -173,7 +175,7 @@ static int write_frame(gr_sim *sim, gr_diag *d)
 int gr_output_write(gr_sim *sim, gr_diag *d)
 {
     /* never write the same instant twice (stage boundaries meet output instants) */
-    if (sim->frame > 0 && sim->frame_time[sim->frame - 1] == sim->time)
+    if (sim->frame > 0 && sim->frame_time && sim->frame_time[sim->frame - 1] == sim->time)
         return GR_OK;
     while (sim->next_out <= sim->time + 0.5 * sim->dt)
         sim->next_out += sim->out_every;

@@ -294,12 +294,13 @@ int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain
             for (int s = 0; s < GR_SLOTS; s++)
                 ok |= name && !strcmp(name, slot_key[s]);
             if (!ok)
+                /* not `who`: it already holds the file (and line), where says both */
                 return gr_diag_set(d, GR_ERR_INVALID,
-                                   "%s: %s: unknown contact slot '%s' (known: normal, damping, "
+                                   "%s: unknown contact slot '%s' (known: normal, damping, "
                                    "tangential, rolling)",
                                    gr_scenario_where(sc, config_setting_get_elem(contact,
                                                      (unsigned)k), where, sizeof where),
-                                   who, name ? name : "?");
+                                   name ? name : "?");
         }
     }
     gr_params p = *ctx;
@@ -311,6 +312,10 @@ int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain
                 ch->slot[s] = inherit->slot[s];   /* shared, not owned */
             continue;
         }
+        const char *law = NULL;
+        if (config_setting_lookup_string(g, "law", &law) && !strcmp(law, "none"))
+            continue;   /* an explicitly empty slot, also over an inherited law; other keys of
+                         * the group are ignored so `--set ...law=none` switches a law off */
         if (s == 1)
             p.normal_exponent = normal_exponent(&ch->slot[0]);
         int rc = gr_slot_resolve(&ch->slot[s], (gr_kind)s, g, sc, reg, &p, d);

@@ -94,9 +94,11 @@ static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
     const char *val = eq + 1;
     config_setting_t *s = config_root_setting(&sc->cfg);
     char *save = NULL;
+    const char *prev = "";   /* the segment that named s, for messages */
     for (char *seg = strtok_r(key, ".", &save); seg; seg = strtok_r(NULL, ".", &save)) {
         if (!config_setting_is_aggregate(s))
-            return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': '%s' is not a group", kv, seg);
+            return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': '%s' is a value, not a group "
+                               "(cannot hold '%s')", kv, prev, seg);
         config_setting_t *c = child(s, seg);
         char *next = save && *save ? save : NULL;
         if (!c && config_setting_is_group(s) && seg[0] != '[')
@@ -106,6 +108,7 @@ static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
             return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': no setting '%s' in %s", kv, seg,
                                sc->path);
         s = c;
+        prev = seg;
     }
     if (config_setting_is_aggregate(s) || !assign(s, val))
         return gr_diag_set(d, GR_ERR_INVALID,

@@ -254,7 +254,7 @@ static int check_step(gr_sim *sim, gr_diag *d)
 static int read_stage(gr_sim *sim, const config_setting_t *g, gr_stage *st, gr_diag *d)
 {
     char where[600];
-    int rc = gr_check_keys(sim, g, "name,duration,until_ke,min_time,delete_above,layers,walls",
+    int rc = gr_check_keys(sim, g, "name,duration,until_ke,min_time,delete_above,layers,walls,cache",
                            "stage", d);
     const char *name = "run";
     config_setting_lookup_string(g, "name", &name);
@@ -275,6 +275,7 @@ static int read_stage(gr_sim *sim, const config_setting_t *g, gr_stage *st, gr_d
         rc = gr_get_number(sim, g, "layers", 0, 1000, &layers, d);
     st->layers = (int)layers;
     st->walls = config_setting_get_member(g, "walls");
+    config_setting_lookup_bool(g, "cache", &st->cache);
     if (!rc && st->duration < 0)
         rc = gr_diag_set(d, GR_ERR_INVALID, "%s: stage '%s' needs a duration (s)", WHERE(g),
                          st->name);
@@ -299,6 +300,7 @@ static int read_stages(gr_sim *sim, gr_diag *d)
         int rc = read_stage(sim, config_setting_get_elem(ss, (unsigned)k), &sim->stages[k], d);
         if (rc)
             return rc;
+        sim->any_stage_walls |= sim->stages[k].walls != NULL;
     }
     return GR_OK;
 }
@@ -309,7 +311,7 @@ static int read_scene(gr_sim *sim, gr_diag *d)
     config_t *cfg = &sim->sc->cfg;
     int rc = gr_check_keys(sim, config_root_setting(cfg),
                            "dimension,gravity,materials,contact,walls,particles,time,neighbor,"
-                           "measure,output,stages,title", "scenario", d);
+                           "measure,output,stages,title,boundary", "scenario", d);
     if (rc)
         return rc;
     const config_setting_t *dim = config_lookup(cfg, "dimension");
@@ -352,6 +354,36 @@ static bool needs_rotation(const gr_sim *sim)
     return rot;
 }
 
+/* boundary = { escape = "stop" | "delete"; check_every = 100; }: what a particle found
+ * outside a wall does to the run, and how often (in steps; 0 never) that is looked for. A
+ * check is one outside() call per particle and wall, so every 100 steps costs nothing. */
+static int read_boundary(gr_sim *sim, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *b = config_lookup(&sim->sc->cfg, "boundary");
+    double every = 100;
+    int rc = gr_check_keys(sim, b, "escape,check_every", "boundary", d);
+    if (!rc)
+        rc = gr_get_number(sim, b, "check_every", 0, 1e12, &every, d);
+    if (rc)
+        return rc;
+    if (every != floor(every))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: 'check_every' must be a whole number of "
+                           "steps (got %g)", WHERE(config_setting_get_member(b, "check_every")),
+                           every);
+    sim->check_every = (long)every;
+    const config_setting_t *e = b ? config_setting_get_member(b, "escape") : NULL;
+    const char *mode = e ? config_setting_get_string(e) : "stop";
+    if (mode && !strcmp(mode, "stop"))
+        sim->escape_delete = false;
+    else if (mode && !strcmp(mode, "delete"))
+        sim->escape_delete = true;
+    else
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: 'escape' must be \"stop\" or \"delete\"",
+                           WHERE(e));
+    return GR_OK;
+}
+
 static int read_neighbor(gr_sim *sim, gr_diag *d)
 {
     const config_setting_t *nb = config_lookup(&sim->sc->cfg, "neighbor");
@@ -362,7 +394,7 @@ static int read_neighbor(gr_sim *sim, gr_diag *d)
     double rmax = 0;
     for (size_t i = 0; i < sim->p.n; i++)
         rmax = fmax(rmax, sim->p.r[i]);
-    sim->nb.skin = skin * rmax;
+    sim->nb.skin = sim->skin = skin * rmax;
     return rc;
 }
 
@@ -383,6 +415,8 @@ int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, 
     int rc = sim->bb ? read_scene(sim, d) : gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     if (!rc)
         rc = read_walls(sim, d);
+    if (!rc)
+        rc = read_boundary(sim, d);
     if (!rc)
         rc = gr_particles_init(&sim->p, sim->dim, needs_rotation(sim), 1024);
     if (!rc)
@@ -417,6 +451,7 @@ void gr_sim_destroy(gr_sim *sim)
     if (!sim)
         return;
     gr_output_close(sim);
+    gr_record_free(sim);
     for (int k = 0; k < sim->nwalls; k++) {
         gr_wall *w = &sim->walls[k];
         if (w->own_chain)
@@ -467,7 +502,7 @@ static int override_wall(gr_sim *sim, gr_wall *w, const config_setting_t *over, 
     p.spec = pl->params;
     p.v = base;
     p.n = nb;
-    p.where = gr_scenario_where(sim->sc, over, where, sizeof where);
+    p.where = gr_scenario_where(sim->sc, over ? over : w->group, where, sizeof where);
     void *self = NULL;
     rc = pl->create(&p, &self, d);
     if (rc) {
@@ -486,8 +521,8 @@ static int override_wall(gr_sim *sim, gr_wall *w, const config_setting_t *over, 
 int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d)
 {
     char where[600];
-    int n = config_setting_length(over);
-    for (int k = 0; k < n; k++) {
+    int n = over ? config_setting_length(over) : 0;
+    for (int k = 0; k < n; k++) {   /* names first, so a typo is an error, not a no-op */
         const config_setting_t *o = config_setting_get_elem(over, (unsigned)k);
         const char *name = config_setting_name(o);
         gr_wall *w = NULL;
@@ -497,11 +532,34 @@ int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d)
         if (!w)
             return gr_diag_set(d, GR_ERR_INVALID, "%s: stage names unknown wall '%s'", WHERE(o),
                                name ? name : "?");
-        int rc = override_wall(sim, w, o, d);
+    }
+    /* each stage starts from the walls' own values: overrides do not leak into the next */
+    for (int q = 0; q < sim->nwalls; q++) {
+        gr_wall *w = &sim->walls[q];
+        int rc = override_wall(sim, w, over ? config_setting_get_member(over, w->name) : NULL,
+                               d);
         if (rc)
             return rc;
     }
     return GR_OK;
+}
+
+/* the resolved value of every parameter of a slot, marking defaults */
+static void describe_values(const gr_slot *sl, FILE *f, const char *indent)
+{
+    for (int k = 0; k < sl->nvalues; k++) {
+        const gr_param_spec *ps = &sl->desc->params[k];
+        fprintf(f, "%s    %s = ", indent, ps->name);
+        if (ps->type == GR_PARAM_STRING)
+            fprintf(f, "\"%s\"", sl->values[k].str ? sl->values[k].str : "");
+        else if (ps->type == GR_PARAM_VECTOR)
+            fprintf(f, "[%d values]", sl->values[k].vec_len);
+        else if (ps->type == GR_PARAM_BOOL)
+            fprintf(f, "%s", sl->values[k].num ? "true" : "false");
+        else
+            fprintf(f, "%g", sl->values[k].num);
+        fprintf(f, " %s%s\n", ps->unit ? ps->unit : "", sl->values[k].given ? "" : " (default)");
+    }
 }
 
 static void describe_chain(const gr_chain *ch, FILE *f, const char *indent)
@@ -515,19 +573,7 @@ static void describe_chain(const gr_chain *ch, FILE *f, const char *indent)
         }
         fprintf(f, "%s%-10s %s %s  %s\n", indent, slot[s], sl->desc->name, sl->desc->version,
                 sl->file);
-        for (int k = 0; k < sl->nvalues; k++) {
-            const gr_param_spec *ps = &sl->desc->params[k];
-            fprintf(f, "%s    %s = ", indent, ps->name);
-            if (ps->type == GR_PARAM_STRING)
-                fprintf(f, "\"%s\"", sl->values[k].str ? sl->values[k].str : "");
-            else if (ps->type == GR_PARAM_VECTOR)
-                fprintf(f, "[%d values]", sl->values[k].vec_len);
-            else if (ps->type == GR_PARAM_BOOL)
-                fprintf(f, "%s", sl->values[k].num ? "true" : "false");
-            else
-                fprintf(f, "%g", sl->values[k].num);
-            fprintf(f, " %s%s\n", ps->unit ? ps->unit : "", sl->values[k].given ? "" : " (default)");
-        }
+        describe_values(sl, f, indent);
     }
     fprintf(f, "%shistory    %zu bytes per contact\n", indent, ch->state_size);
 }
@@ -546,6 +592,7 @@ void gr_sim_describe(const gr_sim *sim, FILE *f)
         const gr_wall *w = &sim->walls[k];
         fprintf(f, "wall %s: boundary %s %s  %s\n", w->name, w->slot.desc->name,
                 w->slot.desc->version, w->slot.file);
+        describe_values(&w->slot, f, "");
         if (w->own_chain)
             describe_chain(&w->chain, f, "  ");
         else
@@ -557,10 +604,14 @@ void gr_sim_describe(const gr_sim *sim, FILE *f)
         fprintf(f, " omega[%d] torque[%d] inertia", sim->dim == 2 ? 1 : 3, sim->dim == 2 ? 1 : 3);
     if (sim->chain.state_size)
         fprintf(f, " history[%zu B/contact]", sim->chain.state_size);
-    fprintf(f, "\npasses     %sneighbour-list pair-contacts%s%s%s\n",
+    char esc[80] = "";
+    if (sim->nwalls && sim->check_every > 0)
+        snprintf(esc, sizeof esc, " escape-check(every %ld steps, %s)", sim->check_every,
+                 sim->escape_delete ? "delete" : "stop");
+    fprintf(f, "\npasses     %sneighbour-list pair-contacts%s%s%s%s\n",
             sim->has_gravity ? "gravity " : "", sim->nwalls ? " wall-contacts" : "",
             p->rot ? " spin-integration" : "",
-            sim->nwalls ? " wall-measurement(when output asks)" : "");
+            sim->nwalls ? " wall-measurement(when output asks)" : "", esc);
     fprintf(f, "stages    ");
     for (int k = 0; k < sim->nstages; k++)
         fprintf(f, " %s(%g s)", sim->stages[k].name, sim->stages[k].duration);

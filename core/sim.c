@@ -40,6 +40,7 @@ int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
     int rc = gr_pairs_compute(sim, d);
     if (!rc && sim->nwalls)
         rc = gr_walls_compute(sim, d);
+    sim->forces_valid = rc == GR_OK;
     return rc;
 }
 
@@ -73,8 +74,20 @@ static void drift(gr_sim *sim, double h)
     }
 }
 
+/* Every check_every steps, before the list is refreshed and the forces see them, tunnelled
+ * particles stop the run or are removed (boundary.escape). */
+static int check_escapes(gr_sim *sim, long step, gr_diag *d)
+{
+    if (!sim->nwalls || sim->check_every <= 0 || step % sim->check_every != 0)
+        return GR_OK;
+    return gr_walls_escapes(sim, step, d);
+}
+
 static int refresh_neighbours(gr_sim *sim, gr_diag *d)
 {
+    int rc = check_escapes(sim, sim->step + 1, d);   /* positions of the step being taken */
+    if (rc)
+        return rc;
     if (!gr_neigh_stale(&sim->nb, &sim->p))
         return GR_OK;
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
@@ -148,13 +161,37 @@ double gr_sim_potential_energy(const gr_sim *sim)
 
 /* ---- stages ---------------------------------------------------------------------------- */
 
+/* output.record names the stage whose figures and report are made; default the last */
+static int recorded_stage(const gr_sim *sim)
+{
+    const char *name = NULL;
+    config_lookup_string(&sim->sc->cfg, "output.record", &name);
+    for (int k = 0; name && k < sim->nstages; k++)
+        if (!strcmp(sim->stages[k].name, name))
+            return k;
+    return sim->nstages - 1;
+}
+
+/* every output instant: files, then the record of the stage */
+static int output_now(gr_sim *sim, gr_diag *d)
+{
+    int rc = gr_output_write(sim, d);
+    return rc ? rc : gr_record_sample(sim, d);
+}
+
 static int stage_begin(gr_sim *sim, gr_diag *d)
 {
     gr_stage *st = &sim->stages[sim->stage];
     sim->stage_t0 = sim->time;
-    int rc = st->walls ? gr_walls_apply_stage(sim, st->walls, d) : GR_OK;
-    if (!rc)
+    int rc = sim->any_stage_walls ? gr_walls_apply_stage(sim, st->walls, d) : GR_OK;
+    if (!rc && sim->check_every > 0 && sim->nwalls)   /* placed outside: caught at once */
+        rc = gr_walls_escapes(sim, sim->step, d);
+    /* forces are computed once per state: a second evaluation would advance the history
+     * springs twice, and a resumed run would differ from an uninterrupted one */
+    if (!rc && !sim->forces_valid)
         rc = gr_sim_compute_forces(sim, d);
+    if (!rc && sim->stage == recorded_stage(sim) && !sim->rec)
+        rc = gr_record_begin(sim, d);
     return rc;
 }
 
@@ -174,6 +211,55 @@ static void colour_layers(gr_sim *sim, int layers)
     }
 }
 
+/* Compact the pair list as the particles are compacted: rows and pairs of the removed go,
+ * the rest keep their order (so j > i and sorted rows hold) and their contact history. The
+ * result is the old list restricted to the survivors, still valid for the skin test since
+ * the build positions x0 travel with the particles. */
+static int compact_neighbours(gr_neigh *nb, const unsigned char *kill, size_t n, size_t S,
+                              gr_diag *d)
+{
+    if (!nb->start || nb->nrows != n)
+        return GR_OK;   /* stale already: the next refresh rebuilds it */
+    int32_t *map = malloc((n + 1) * sizeof *map);
+    if (!map)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    int32_t m = 0;
+    for (size_t k = 0; k < n; k++)
+        map[k] = kill[k] ? -1 : m++;
+    size_t out = 0, row = 0;
+    for (size_t i = 0; i < n; i++) {
+        size_t a = nb->start[i], b = nb->start[i + 1];   /* read before row <= i is written */
+        if (kill[i])
+            continue;
+        nb->start[row++] = out;
+        for (size_t k = a; k < b; k++) {
+            int32_t j = nb->j[k];
+            if (kill[j])
+                continue;
+            nb->j[out] = map[j];
+            nb->touch[out] = nb->touch[k];
+            if (S)
+                memmove(nb->hist + out * S, nb->hist + k * S, S);
+            out++;
+        }
+    }
+    nb->start[row] = out;
+    nb->nrows = row;
+    nb->npairs = out;
+    free(map);
+    return GR_OK;
+}
+
+/* remove the flagged particles (kill has p.n entries); wall history is keyed by particle id
+ * and needs nothing */
+int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d)
+{
+    int rc = compact_neighbours(&sim->nb, kill, sim->p.n, sim->chain.state_size, d);
+    if (!rc)
+        gr_particles_remove_if(&sim->p, kill);
+    return rc;
+}
+
 static int stage_end(gr_sim *sim, gr_diag *d)
 {
     gr_stage *st = &sim->stages[sim->stage];
@@ -182,19 +268,19 @@ static int stage_end(gr_sim *sim, gr_diag *d)
         unsigned char *kill = calloc(p->n + 1, 1);
         if (!kill)
             return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-        size_t n = 0;
+        size_t n = 0, n_old = p->n;
         for (size_t i = 0; i < p->n; i++)
             n += kill[i] = p->x[sim->dim - 1][i] > st->delete_above;
         gr_particles_remove_if(p, kill);
+        int rc = gr_neigh_compact(&sim->nb, kill, n_old, sim->chain.state_size, d);
         free(kill);
-        fprintf(sim->log, "granite: stage '%s': deleted %zu particles above %g m, %zu remain\n",
-                st->name, n, st->delete_above, p->n);
-        /* indices moved: rebuild the neighbour list from scratch (pair history restarts) */
-        gr_neigh_free(&sim->nb);
-        sim->nb.skin = sim->nb.skin;
-        int rc = gr_neigh_build(&sim->nb, p, sim->chain.state_size, d);
+        if (!rc)
+            rc = gr_neigh_build(&sim->nb, p, sim->chain.state_size, d);
         if (rc)
             return rc;
+        sim->forces_valid = false;
+        fprintf(sim->log, "granite: stage '%s': deleted %zu particles above %g m, %zu remain\n",
+                st->name, n, st->delete_above, p->n);
     }
     if (st->layers > 0)
         colour_layers(sim, st->layers);
@@ -251,23 +337,33 @@ int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
 
 int gr_sim_run(gr_sim *sim, gr_diag *d)
 {
-    int rc = gr_output_open(sim, d);
+    int rc = sim->step == 0 ? gr_cache_try_load(sim, d) : GR_OK;
+    if (!rc)
+        rc = gr_output_open(sim, d);
     for (; !rc && sim->stage < sim->nstages; sim->stage++) {
         if ((rc = stage_begin(sim, d)))
             break;
         double last = now();
         long last_step = sim->step;
         if (!rc)
-            rc = gr_output_write(sim, d);
+            rc = output_now(sim, d);
         while (!rc && !stage_done(sim)) {
             rc = one_step(sim, d);
+            if (!rc && sim->opt.on_step)
+                sim->opt.on_step(sim, sim->opt.user);
             if (!rc && sim->time >= sim->next_out - 0.5 * sim->dt)
-                rc = gr_output_write(sim, d);
+                rc = output_now(sim, d);
             progress(sim, &last, &last_step, false);
         }
         progress(sim, &last, &last_step, true);
+        if (!rc && sim->rec && sim->stage == recorded_stage(sim))
+            rc = output_now(sim, d);   /* the stage's last instant belongs to its record */
+        if (!rc && sim->rec && sim->stage == recorded_stage(sim))
+            rc = gr_record_finish(sim, d);
         if (!rc)
             rc = stage_end(sim, d);
+        if (!rc && sim->stages[sim->stage].cache)
+            rc = gr_cache_save(sim, sim->stage, d);
     }
     if (!rc)
         rc = gr_output_write(sim, d);

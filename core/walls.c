@@ -226,6 +226,7 @@ int gr_walls_compute(gr_sim *sim, gr_diag *d)
         const char *name = w->stats.name;
         memset(&w->stats, 0, sizeof w->stats);
         w->stats.name = name;
+        w->stats.escaped = w->escaped;
         emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d};
         sim->bb->wall = wi;
         int rc = w->ops->contacts(w->slot.self, &pv, on_hit, &c, d);
@@ -246,4 +247,66 @@ int gr_walls_compute(gr_sim *sim, gr_diag *d)
         finish_stats(sim, w);
     }
     return GR_OK;
+}
+
+/* ---- tunnelling ----------------------------------------------------------------------- */
+
+/* the first wall that has particle i on its outer side, or -1 */
+static int escaped_through(const gr_sim *sim, size_t i)
+{
+    const gr_particles *p = &sim->p;
+    double x[3] = {p->x[0][i], p->x[1][i], sim->dim == 3 ? p->x[2][i] : 0.0};
+    for (int wi = 0; wi < sim->nwalls; wi++) {
+        const gr_wall *w = &sim->walls[wi];
+        if (w->ops->outside && w->ops->outside(w->slot.self, x, p->r[i]) == 1)
+            return wi;
+    }
+    return -1;
+}
+
+static void where_str(const gr_sim *sim, size_t i, char *buf, size_t n)
+{
+    const gr_particles *p = &sim->p;
+    if (sim->dim == 2)
+        snprintf(buf, n, "(%.6g, %.6g)", p->x[0][i], p->x[1][i]);
+    else
+        snprintf(buf, n, "(%.6g, %.6g, %.6g)", p->x[0][i], p->x[1][i], p->x[2][i]);
+}
+
+/* A particle whose centre is outside a wall (the boundary's own outside()) has tunnelled:
+ * left alone it falls for ever or is shot back by an overlap larger than its radius. Stop
+ * with its id and step, or, with boundary.escape = "delete", remove it and count it on the
+ * wall it crossed. One pass over the particles per wall: the caller runs it every
+ * check_every steps. step is the step whose positions are checked. */
+int gr_walls_escapes(gr_sim *sim, long step, gr_diag *d)
+{
+    gr_particles *p = &sim->p;
+    unsigned char *kill = NULL;
+    char at[128];
+    for (size_t i = 0; i < p->n; i++) {
+        int wi = escaped_through(sim, i);
+        if (wi < 0)
+            continue;
+        gr_wall *w = &sim->walls[wi];
+        where_str(sim, i, at, sizeof at);
+        if (!sim->escape_delete) {
+            free(kill);
+            return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld: particle %d escaped through wall "
+                               "'%s' at %s (time step too large, or particles placed outside; "
+                               "boundary.escape = \"delete\" removes them instead)", step,
+                               p->id[i], w->name, at);
+        }
+        if (!kill && !(kill = calloc(p->n, 1)))
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+        kill[i] = 1;
+        w->stats.escaped = ++w->escaped;
+        fprintf(sim->log, "granite: step %ld: particle %d escaped through wall '%s' at %s; "
+                "deleted (%ld through '%s' so far)\n", step, p->id[i], w->name, at, w->escaped,
+                w->name);
+    }
+    if (!kill)
+        return GR_OK;
+    int rc = gr_sim_remove(sim, kill, d);
+    free(kill);
+    return rc;
 }

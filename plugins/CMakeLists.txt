@@ -8,7 +8,7 @@ function(gr_add_plugin name src)
     C_VISIBILITY_PRESET hidden
     LIBRARY_OUTPUT_DIRECTORY ${GR_PLUGIN_BUILD_DIR})
   target_link_libraries(gr_${name} PRIVATE ${MATH_LIB} ${ARGN})
-  install(TARGETS gr_${name} LIBRARY DESTINATION ${GR_PLUGIN_INSTALL_DIR})
+  install(TARGETS gr_${name} LIBRARY DESTINATION ${GR_PLUGIN_INSTALL_SUBDIR})
 endfunction()
 
 file(GLOB GR_CONTACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.c)

@@ -28,6 +28,21 @@ const gr_plugin *gr_registry_find(const gr_registry *reg, gr_kind kind, const ch
 const char *gr_registry_names(gr_registry *reg, gr_kind kind);
 const char *gr_kind_name(gr_kind kind);
 int gr_kind_parse(const char *s, gr_kind *out);
+/* A registry holding only the plugins of one file (no search path), validated like a scan:
+ * ABI version, struct_size, required entries. For tools that test a plugin (plugin-check). */
+int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d);
+
+/* One plugin instance outside a simulation. params is the body of a scenario slot group
+ * without the law ("k_n = 2e5; e = 0.3;", may be NULL), parsed against desc->params exactly
+ * as a scenario would be, so out-of-range values are refused in the same words. ctx gives
+ * the scene context (dim, materials, normal_exponent; where names the source in messages);
+ * its spec, v and n are ignored. NULL ctx: 3D, no materials, exponent 1.5. The instance
+ * owns the parsed values; gr_instance_self is what the plugin's create returned. */
+typedef struct gr_instance gr_instance;
+int gr_plugin_instantiate(const gr_plugin *desc, const char *params, const gr_params *ctx,
+                          gr_instance **out, gr_diag *d);
+void *gr_instance_self(const gr_instance *in);
+void gr_instance_destroy(gr_instance *in);
 
 /* ---- scenarios ---- */
 /* path names the file for messages; text, when non-NULL, is parsed instead of reading path.
@@ -42,6 +57,10 @@ typedef struct gr_run_options {
     int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
     int force;                /* run even when the time step is far above the critical one */
     FILE *log;                /* where warnings and progress go (stderr if NULL) */
+    /* called by gr_sim_run after every step (NULL: none), so a caller can record
+     * observables over the whole run while the core keeps the stage logic (granite ab) */
+    void (*on_step)(const gr_sim *sim, void *user);
+    void *user;
 } gr_run_options;
 
 int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, gr_sim **out,
@@ -82,6 +101,8 @@ typedef struct gr_wall_stats {
     double torque;            /* about the scenario's moment point (z component) */
     double height;            /* h': highest contact above the floor level */
     double sigma_n, tau;      /* the paper's stresses */
+    long escaped;             /* particles deleted so far after tunnelling through this wall
+                               * (boundary.escape = "delete"), whole run */
 } gr_wall_stats;
 int gr_sim_wall_count(const gr_sim *sim);
 int gr_sim_wall_stats(const gr_sim *sim, int w, gr_wall_stats *out);
