@@ -11,7 +11,8 @@ endif()
 option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRANITE_TESTS "Build the test suite" ON)
 
-add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700)
+# -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls
+add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno)
 if(GRANITE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -226,10 +226,14 @@ static void try_outside(checker *ck, const gr_plugin *p, const items *base, int 
     gr_instance *in = NULL;
     gr_diag d;
     int rc = instantiate(p, &it, dim, &in, &d);
-    if (rc)
-        report(ck, 1, "param '%s' = %s (%s the range) refused: %s", s->name, buf, side, d.msg);
-    else
+    /* the refusal must be about this parameter, not some other complaint */
+    char quoted[300];
+    snprintf(quoted, sizeof quoted, "'%s'", s->name);
+    if (!rc)
         report(ck, 0, "param '%s' = %s (%s the range) was accepted", s->name, buf, side);
+    else
+        report(ck, strstr(d.msg, quoted) != NULL, "param '%s' = %s (%s the range) refused: %s",
+               s->name, buf, side, d.msg);
     gr_instance_destroy(in);
     items_free(&it);
 }
@@ -551,12 +555,16 @@ static int outputs_sane(const law *lw, const batch *bt, size_t n, char *why, siz
 {
     uint32_t pr = lw->p->provides;
     for (size_t k = 0; k < n; k++) {
+        static const char *out_name[8] = {"fn", "kn", "ft[0]", "ft[1]", "ft[2]", "mr[0]",
+                                          "mr[1]", "mr[2]"};
         double v[8] = {bt->fn[k], bt->kn[k], bt->ft[0][k], bt->ft[1][k], bt->ft[2][k],
                        bt->mr[0][k], bt->mr[1][k], bt->mr[2][k]};
         for (int c = 0; c < 8; c++)
             if (!isfinite(v[c])) {
-                snprintf(why, nwhy, "contact %zu: output %d is %g (an input it does not "
-                         "declare in needs is NaN here)", k, c, v[c]);
+                snprintf(why, nwhy, "contact %zu (delta %g m, r* %g m, vn %g m/s, %s): %s = %g "
+                         "(inputs not declared in needs are NaN here)", k, bt->delta[k],
+                         bt->reff[k], bt->vn[k], bt->j[k] < 0 ? "wall" : "pair", out_name[c],
+                         v[c]);
                 return 0;
             }
         int touched = (!(pr & GR_PROVIDE_FN) && bt->fn[k] != bt->in_fn[k]) ? 1
@@ -822,7 +830,7 @@ static void help(void)
            "--params gives values (scenario syntax) for plugins whose defaults do not make a\n"
            "valid instance; required numbers and vectors are otherwise made up.\n"
            "Prints one line per check; exit 0 when all pass, 4 when one fails or the file\n"
-           "does not load.\n");
+           "is refused by the loader, 5 when it cannot be read.\n");
 }
 
 int cmd_plugin_check(int argc, char **argv)

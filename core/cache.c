@@ -61,6 +61,13 @@ static uint64_t packing_hash(const gr_sim *sim, int last_stage)
 {
     uint64_t h = 1469598103934665603ull;
     mix(&h, GRANITE_VERSION, sizeof GRANITE_VERSION);
+    for (int k = 0; k < GR_SLOTS; k++) {   /* the laws' own versions and state layouts */
+        const gr_plugin *pl = sim->chain.slot[k].desc;
+        if (pl) {
+            mix(&h, pl->version, strlen(pl->version) + 1);
+            mix(&h, &pl->state_size, sizeof pl->state_size);
+        }
+    }
     const config_setting_t *root = config_root_setting(&sim->sc->cfg);
     for (int k = 0; k < config_setting_length(root); k++) {
         const config_setting_t *s = config_setting_get_elem(root, (unsigned)k);
@@ -106,10 +113,14 @@ int gr_cache_try_load(gr_sim *sim, gr_diag *d)
         if (access(path, R_OK) != 0)
             continue;
         gr_diag dd = {0};
-        if (gr_checkpoint_read(sim, path, &dd)) {   /* a bad cache entry is not fatal */
-            fprintf(sim->log, "granite: ignoring packing cache %s: %s\n", path, dd.msg);
-            return gr_diag_set(d, GR_ERR_IO, "packing cache %s was unusable and the state is "
-                               "now undefined; delete it and run again (%s)", path, dd.msg);
+        int touched = 0;
+        if (gr_checkpoint_read(sim, path, &touched, &dd)) {
+            if (!touched) {   /* refused before anything changed: just pack again */
+                fprintf(sim->log, "granite: ignoring packing cache: %s\n", dd.msg);
+                return GR_OK;
+            }
+            return gr_diag_set(d, GR_ERR_IO, "packing cache %s failed half-way; delete it "
+                               "and run again (%s)", path, dd.msg);
         }
         sim->frame = 0;              /* a new run: its own output numbering */
         sim->next_out = sim->time;

@@ -346,7 +346,7 @@ static int restore_pairs(gr_sim *sim, const image *im, const char *path, gr_diag
     return rc;
 }
 
-int gr_checkpoint_read(gr_sim *sim, const char *path, gr_diag *d)
+int gr_checkpoint_read(gr_sim *sim, const char *path, int *touched, gr_diag *d)
 {
     buf b = {0};
     image im = {0};
@@ -354,6 +354,8 @@ int gr_checkpoint_read(gr_sim *sim, const char *path, gr_diag *d)
     if (!rc)
         rc = parse(sim, &b, &im, path, d);
     free(b.p);
+    if (touched)
+        *touched = rc == GR_OK;   /* from here on the simulation holds the file's state */
     if (rc) {
         image_free(&im);
         return rc;

@@ -74,17 +74,18 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
 }
 
 /* n x v for the torque of a tangential force; 2D keeps only the z component */
-static void apply_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n)
+static void apply_pairs(const gr_sim *sim, const gr_batch_buf *bb, size_t n, double *const *f,
+                        double *const *t)
 {
-    gr_particles *p = &sim->p;
+    const gr_particles *p = &sim->p;
     int dim = sim->dim;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
         double F[3] = {0};
         for (int a = 0; a < dim; a++) {
             F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
-            p->f[a][i] += F[a];
-            p->f[a][j] -= F[a];
+            f[a][i] += F[a];
+            f[a][j] -= F[a];
         }
         if (!p->rot)
             continue;
@@ -92,15 +93,15 @@ static void apply_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n)
         const double fx = bb->ft[0][k], fy = bb->ft[1][k];
         if (dim == 2) {
             double c = nx * fy - ny * fx;
-            p->t[2][i] += -bb->arm_i[k] * c + bb->mr[2][k];
-            p->t[2][j] += -bb->arm_j[k] * c - bb->mr[2][k];
+            t[2][i] += -bb->arm_i[k] * c + bb->mr[2][k];
+            t[2][j] += -bb->arm_j[k] * c - bb->mr[2][k];
             continue;
         }
         const double nz = bb->nrm[2][k], fz = bb->ft[2][k];
         double c[3] = {ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx};
         for (int a = 0; a < 3; a++) {
-            p->t[a][i] += -bb->arm_i[k] * c[a] + bb->mr[a][k];
-            p->t[a][j] += -bb->arm_j[k] * c[a] - bb->mr[a][k];
+            t[a][i] += -bb->arm_i[k] * c[a] + bb->mr[a][k];
+            t[a][j] += -bb->arm_j[k] * c[a] - bb->mr[a][k];
         }
     }
 }
@@ -153,28 +154,36 @@ static void fill_pair(const gr_sim *sim, gr_batch_buf *bb, size_t k, int32_t i, 
         bb->vt[a][k] = dv[a] - sxn[a] - vn * n[a];
 }
 
-static int flush_pairs(gr_sim *sim, size_t n, gr_diag *d)
+typedef struct range_out {
+    double *f[3], *t[3];      /* where this worker accumulates */
+    size_t ncontact;
+} range_out;
+
+static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n, range_out *o, gr_diag *d)
 {
     if (!n)
         return GR_OK;
-    int rc = gr_batch_run(sim, sim->bb, &sim->chain, n, d);
+    int rc = gr_batch_run(sim, bb, &sim->chain, n, d);
     if (!rc)
-        apply_pairs(sim, sim->bb, n);
+        apply_pairs(sim, bb, n, o->f, o->t);
     return rc;
 }
 
-int gr_pairs_compute(gr_sim *sim, gr_diag *d)
+/* the pairs of rows [r0, r1): geometry, batches through the chain, forces into o */
+static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o,
+                       gr_diag *d)
 {
-    gr_particles *p = &sim->p;
+    const gr_particles *p = &sim->p;
     gr_neigh *nb = &sim->nb;
-    gr_batch_buf *bb = sim->bb;
-    size_t S = sim->chain.state_size, nb_used = 0, ncontact = 0;
+    size_t S = sim->chain.state_size, used = 0;
+    const int dim = sim->dim;
+    const double *restrict r = p->r;
     bb->wall = -1;
-    for (size_t i = 0; i < p->n; i++)
+    for (size_t i = r0; i < r1; i++)
         for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
             int32_t j = nb->j[k];
-            double dx[3] = {0}, r2 = 0, rs = p->r[i] + p->r[j];
-            for (int a = 0; a < sim->dim; a++) {
+            double dx[3] = {0}, r2 = 0, rs = r[i] + r[j];
+            for (int a = 0; a < dim; a++) {
                 dx[a] = p->x[a][i] - p->x[a][j];
                 r2 += dx[a] * dx[a];
             }
@@ -188,17 +197,106 @@ int gr_pairs_compute(gr_sim *sim, gr_diag *d)
             double dist = sqrt(r2), inv = dist > 0 ? 1.0 / dist : 0;
             double n[3] = {dx[0] * inv, dx[1] * inv, dx[2] * inv};
             if (dist == 0)
-                n[sim->dim - 1] = 1;   /* coincident centres: push apart along "up" */
-            fill_pair(sim, bb, nb_used, (int32_t)i, j, n, rs - dist);
-            bb->home[nb_used++] = nb->hist + k * S;
-            ncontact++;
-            if (nb_used == GR_BATCH) {
-                int rc = flush_pairs(sim, nb_used, d);
+                n[dim - 1] = 1;   /* coincident centres: push apart along "up" */
+            fill_pair(sim, bb, used, (int32_t)i, j, n, rs - dist);
+            bb->home[used++] = nb->hist + k * S;
+            o->ncontact++;
+            if (used == GR_BATCH) {
+                int rc = flush_pairs(sim, bb, used, o, d);
                 if (rc)
                     return rc;
-                nb_used = 0;
+                used = 0;
             }
         }
-    sim->ncontacts = ncontact;
-    return flush_pairs(sim, nb_used, d);
+    return flush_pairs(sim, bb, used, o, d);
+}
+
+/* first row of worker w's share, so every worker gets about the same number of pairs */
+static size_t split_row(const gr_neigh *nb, int w, int nw)
+{
+    size_t target = nb->npairs * (size_t)w / (size_t)nw, lo = 0, hi = nb->nrows;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (nb->start[mid] < target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+static void own_targets(gr_sim *sim, range_out *o)
+{
+    gr_particles *p = &sim->p;
+    for (int a = 0; a < 3; a++) {
+        o->f[a] = a < sim->dim ? p->f[a] : NULL;
+        o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? p->t[a] : NULL;
+    }
+}
+
+/* Workers after the first accumulate into private arrays, added in worker order, so a
+ * fixed thread count gives bit-identical results run after run. */
+static int pairs_parallel(gr_sim *sim, gr_diag *d)
+{
+    gr_particles *p = &sim->p;
+    int nw = sim->nthreads, rc = GR_OK;
+    if (gr_workers_reserve(sim, p->n))
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", nw);
+    range_out out[GR_MAX_THREADS];
+    gr_diag dg[GR_MAX_THREADS];
+    int rcs[GR_MAX_THREADS] = {0};
+#pragma omp parallel num_threads(nw)
+    {
+        int w = gr_thread_id();
+        range_out *o = &out[w];
+        memset(o, 0, sizeof *o);
+        dg[w].status = 0;
+        dg[w].msg[0] = 0;
+        if (w == 0) {
+            own_targets(sim, o);
+        } else {
+            for (int a = 0; a < 3; a++) {
+                o->f[a] = a < sim->dim ? sim->wf[w][a] : NULL;
+                o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? sim->wt[w][a] : NULL;
+                if (o->f[a])
+                    memset(o->f[a], 0, p->n * sizeof(double));
+                if (o->t[a])
+                    memset(o->t[a], 0, p->n * sizeof(double));
+            }
+        }
+        rcs[w] = pairs_range(sim, sim->wbb[w], split_row(&sim->nb, w, nw),
+                             split_row(&sim->nb, w + 1, nw), o, &dg[w]);
+#pragma omp barrier
+        /* reduce: each thread adds a slice of particles, workers in fixed order */
+        size_t lo = p->n * (size_t)w / (size_t)nw, hi = p->n * (size_t)(w + 1) / (size_t)nw;
+        for (int q = 1; q < nw; q++)
+            for (int a = 0; a < 3; a++) {
+                if (out[0].f[a])
+                    for (size_t i = lo; i < hi; i++)
+                        out[0].f[a][i] += out[q].f[a][i];
+                if (out[0].t[a])
+                    for (size_t i = lo; i < hi; i++)
+                        out[0].t[a][i] += out[q].t[a][i];
+            }
+    }
+    sim->ncontacts = 0;
+    for (int w = 0; w < nw; w++) {
+        sim->ncontacts += out[w].ncontact;
+        if (rcs[w] && !rc) {
+            rc = rcs[w];
+            *d = dg[w];
+        }
+    }
+    return rc;
+}
+
+int gr_pairs_compute(gr_sim *sim, gr_diag *d)
+{
+    if (sim->nthreads > 1 && sim->nb.npairs > 4096)
+        return pairs_parallel(sim, d);
+    range_out o = {0};
+    own_targets(sim, &o);
+    int rc = pairs_range(sim, sim->bb, 0, sim->nb.nrows, &o, d);
+    sim->ncontacts = o.ncontact;
+    return rc;
 }

@@ -10,6 +10,7 @@
 #define GR_MAX_MATERIALS 16
 #define GR_BATCH 256
 #define GR_MAX_STATE 512     /* bytes of history per contact, all slots together */
+#define GR_MAX_THREADS 16
 #define GR_SLOTS 4            /* normal, damping, tangential, rolling */
 
 int gr_diag_prefix(gr_diag *d, const char *fmt, ...);   /* prepends "fmt: " to d->msg */
@@ -164,6 +165,10 @@ struct gr_sim {
     gr_wall *walls;
     int nwalls;
     gr_batch_buf *bb;
+    int nthreads;
+    gr_batch_buf *wbb[GR_MAX_THREADS];         /* per worker; wbb[0] == bb */
+    double *wf[GR_MAX_THREADS][3], *wt[GR_MAX_THREADS][3];
+    size_t wcap;
     double dt, time, rayleigh;
     long step;
     int integrator;            /* 0 velocity Verlet, 1 symplectic Euler */
@@ -191,6 +196,8 @@ struct gr_sim {
      * or with escape_delete are removed (scenario group boundary = {escape; check_every;}) */
     long check_every;
     bool escape_delete;
+    bool wrote_out;            /* an output instant was written, at last_out */
+    double last_out;
 };
 
 int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,
@@ -228,8 +235,13 @@ int gr_fig_tracks(const double *xy, int ntrack, int nsamp, const double box[4],
 int gr_fig_stresses(const double *t, int n, const double *const *sn, const double *const *tau,
                     const char *const *names, int ns, double weight, const char *path, int w,
                     int h, gr_diag *d);
+int gr_thread_id(void);
+int gr_threads_default(int requested);
+int gr_workers_init(gr_sim *sim);
+int gr_workers_reserve(gr_sim *sim, size_t n);
+void gr_workers_free(gr_sim *sim);
 int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d);
-int gr_checkpoint_read(gr_sim *sim, const char *path, gr_diag *d);
+int gr_checkpoint_read(gr_sim *sim, const char *path, int *touched, gr_diag *d);
 int gr_output_vtk(const gr_sim *sim, const char *path, gr_diag *d);
 
 #endif

@@ -175,10 +175,12 @@ static int write_frame(gr_sim *sim, gr_diag *d)
 int gr_output_write(gr_sim *sim, gr_diag *d)
 {
     /* never write the same instant twice (stage boundaries meet output instants) */
-    if (sim->frame > 0 && sim->frame_time && sim->frame_time[sim->frame - 1] == sim->time)
+    if (sim->wrote_out && sim->last_out == sim->time)   /* VTK off: no frame_time to ask */
         return GR_OK;
     while (sim->next_out <= sim->time + 0.5 * sim->dt)
         sim->next_out += sim->out_every;
+    sim->wrote_out = true;
+    sim->last_out = sim->time;
     if (!sim->opt.out_dir)
         return GR_OK;
     if (sim->wall_csv)

@@ -435,8 +435,12 @@ int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, 
             S = S > sim->walls[k].chain.state_size ? S : sim->walls[k].chain.state_size;
         sim->bb->hist = calloc(GR_BATCH * S + 1, 1);
         gr_batch_bind(sim->bb, sim->dim);
+        sim->nthreads = gr_threads_default(sim->opt.threads);
+        if (gr_workers_init(sim))
+            rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
         sim->measure_walls = sim->nwalls > 0;
-        rc = gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
+        if (!rc)
+            rc = gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
     }
     if (rc) {
         gr_sim_destroy(sim);
@@ -452,6 +456,7 @@ void gr_sim_destroy(gr_sim *sim)
         return;
     gr_output_close(sim);
     gr_record_free(sim);
+    gr_workers_free(sim);
     for (int k = 0; k < sim->nwalls; k++) {
         gr_wall *w = &sim->walls[k];
         if (w->own_chain)

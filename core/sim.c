@@ -211,52 +211,14 @@ static void colour_layers(gr_sim *sim, int layers)
     }
 }
 
-/* Compact the pair list as the particles are compacted: rows and pairs of the removed go,
- * the rest keep their order (so j > i and sorted rows hold) and their contact history. The
- * result is the old list restricted to the survivors, still valid for the skin test since
- * the build positions x0 travel with the particles. */
-static int compact_neighbours(gr_neigh *nb, const unsigned char *kill, size_t n, size_t S,
-                              gr_diag *d)
-{
-    if (!nb->start || nb->nrows != n)
-        return GR_OK;   /* stale already: the next refresh rebuilds it */
-    int32_t *map = malloc((n + 1) * sizeof *map);
-    if (!map)
-        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-    int32_t m = 0;
-    for (size_t k = 0; k < n; k++)
-        map[k] = kill[k] ? -1 : m++;
-    size_t out = 0, row = 0;
-    for (size_t i = 0; i < n; i++) {
-        size_t a = nb->start[i], b = nb->start[i + 1];   /* read before row <= i is written */
-        if (kill[i])
-            continue;
-        nb->start[row++] = out;
-        for (size_t k = a; k < b; k++) {
-            int32_t j = nb->j[k];
-            if (kill[j])
-                continue;
-            nb->j[out] = map[j];
-            nb->touch[out] = nb->touch[k];
-            if (S)
-                memmove(nb->hist + out * S, nb->hist + k * S, S);
-            out++;
-        }
-    }
-    nb->start[row] = out;
-    nb->nrows = row;
-    nb->npairs = out;
-    free(map);
-    return GR_OK;
-}
-
-/* remove the flagged particles (kill has p.n entries); wall history is keyed by particle id
- * and needs nothing */
+/* remove the flagged particles (kill has p.n entries), keeping the pair list and its history
+ * in step; wall history is keyed by particle id and needs nothing */
 int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d)
 {
-    int rc = compact_neighbours(&sim->nb, kill, sim->p.n, sim->chain.state_size, d);
+    int rc = gr_neigh_compact(&sim->nb, kill, sim->p.n, sim->chain.state_size, d);
     if (!rc)
         gr_particles_remove_if(&sim->p, kill);
+    sim->forces_valid = false;   /* they included the removed particles' contacts */
     return rc;
 }
 

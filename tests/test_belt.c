@@ -77,11 +77,22 @@ static void sphere_on_belt(void **state)
     /* 1%: the normal force settles to m g within the first step-bounce, so only the 1e-4
      * relative overlap and the spring's loading are left */
     t_close_rel("sliding acceleration / (mu g)", acc, mu * G, 0.01);
-    probe_to(&p, 3 * ts);
-    print_message("t = %.4f s: v = %.6g m/s, w = %.6g 1/s, contact point %.6g m/s\n",
-                  gr_sim_time(p.t.sim), p.v[0], p.w[0], contact_speed(&p));
-    t_close_rel("rolling speed / (2/7 vb)", p.v[0], 2.0 / 7.0 * vb, 0.01);
-    t_close_rel("contact point speed / vb", contact_speed(&p), vb, 0.01);
+    /* rolling: the tangential spring, undamped, rings about the rolling state when the
+     * sliding stops, so average over many of its periods (~0.3 ms) */
+    probe_to(&p, 2 * ts);
+    double vsum = 0, csum = 0;
+    long n = lround(2 * ts / gr_sim_dt(p.t.sim));
+    gr_diag d = {0};
+    for (long k = 0; k < n; k++) {
+        assert_int_equal(gr_sim_step(p.t.sim, 1, &d), GR_OK);
+        vsum += p.v[0];
+        csum += contact_speed(&p);
+    }
+    print_message("t = %.4f s: v = %.6g m/s, w = %.6g 1/s, contact point %.6g m/s; means over "
+                  "the last %ld steps: v %.6g, contact point %.6g\n", gr_sim_time(p.t.sim),
+                  p.v[0], p.w[0], contact_speed(&p), n, vsum / n, csum / n);
+    t_close_rel("rolling speed / (2/7 vb)", vsum / n, 2.0 / 7.0 * vb, 0.01);
+    t_close_rel("contact point speed / vb", csum / n, vb, 0.01);
     t_sim_close(&p.t);
 }
 

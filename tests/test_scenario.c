@@ -125,6 +125,9 @@ static void errors_name_file_and_line(void **state)
         snprintf(want, sizeof want, "granite: error: %s:%d: ", path, c->line + 1);
         assert_has(out, want);
         assert_has(out, c->expect);
+        /* named once: a message that repeats its file is noise */
+        const char *first = strstr(out, path);
+        assert_null(strstr(first + 1, path));
         assert_null(strstr(out, "\nok\n"));
         free(out);
     }

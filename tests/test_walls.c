@@ -135,7 +135,7 @@ static const char *stress_scene =
     "  x = [0.0098, 0.05,  0.0119, 0.1,  0.1, 0.0097,  0.1921, 0.03,  0.0099, 0.0099];\n"
     "  r = [0.01, 0.012, 0.01, 0.008, 0.01]; } );\n"
     "time = { step = \"auto\"; duration = 0.0; };\n"
-    "output = { every = 1.0; vtk = false; };\n";
+    "output = { every = 1.0; vtk = false; figures = false; };\n";
 
 static void stress_csv_matches_hand_computation(void **state)
 {
@@ -339,7 +339,7 @@ static const char *behind_fmt =
     "  r = [0.005, 0.005, 0.005]; } );\n"
     "%s\n"
     "time = { step = \"auto\"; duration = 0.01; };\n"
-    "output = { every = 0.005; vtk = false; };\n";
+    "output = { every = 0.005; vtk = false; figures = false; };\n";
 
 static char *run_behind(const char *boundary, int *rc, char **csv)
 {
@@ -375,7 +375,7 @@ static void escaped_particle_stops_run(void **state)
         "  v = [0.0, -100.0]; } );\n"
         "boundary = { check_every = 1; };\n"
         "time = { step = 1.0e-3; force = true; duration = 0.01; };\n"
-        "output = { vtk = false; };\n";
+        "output = { vtk = false; figures = false; };\n";
     char args[1024];
     snprintf(args, sizeof args, "run %s -o %s --quiet", t_write("fast.cfg", fast), t_tmpdir());
     rc = t_cli(NULL, args, &out);
@@ -497,7 +497,7 @@ static const char *rough_fmt =
     "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.3; };\n"
     "            tangential = { law = \"coulomb\"; mu = 0.5; }; };\n"
     "walls = ( { name = \"F\"; law = \"rough-floor\"; radius = 0.01; spacing = 0.02;\n"
-    "            x_min = -0.1; x_max = 0.3; y = 0.0; velocity = [%g, 0.0]; } );\n"
+    "            x_min = -0.1; x_max = 0.3; y = 0.0; velocity = [%.3f, 0.0]; } );\n"
     "particles = ( { generator = \"points\"; x = [0.01, 0.0175]; r = [0.01]; } );\n"
     "boundary = { check_every = 1; };\n"
     "time = { step = \"auto\"; };\n";

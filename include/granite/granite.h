@@ -57,6 +57,7 @@ typedef struct gr_run_options {
     int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
     int force;                /* run even when the time step is far above the critical one */
     FILE *log;                /* where warnings and progress go (stderr if NULL) */
+    int threads;              /* worker threads; 0: GRANITE_THREADS or OpenMP's default */
     /* called by gr_sim_run after every step (NULL: none), so a caller can record
      * observables over the whole run while the core keeps the stage logic (granite ab) */
     void (*on_step)(const gr_sim *sim, void *user);

@@ -1,7 +1,9 @@
 /* Coulomb friction with a history spring (Cundall-Strack), optionally Mindlin-stiffened.
  *
- * The per-contact state is the tangential spring elongation s (3 doubles; 2 used in 2D).
- * Each step:
+ * The per-contact state is the tangential spring elongation s (3 doubles; 2 used in 2D)
+ * and, for Mindlin contacts, the stiffness of the previous step. Each step:
+ *   0. (Mindlin) if kt has grown since the last step, scale s by kt_old / kt so that the
+ *      force kt s does not change (see "Loading" below);
  *   1. rotate s into the current tangent plane, keeping its length, so that a contact
  *      which rolls round a grain keeps its stored elastic energy instead of shedding the
  *      normal component of s;
@@ -17,6 +19,16 @@
  * 'E' and 'nu' override every material's values there, as in hertz, so the two laws can be
  * switched together in stiffness studies; with a constant kt they would be ignored, so they
  * are refused.
+ *
+ * Loading (step 0): with F = -kt(delta) s alone, a growing overlap at a fixed elongation
+ * raises the force and charges the spring with (1/2) s^2 d(kt) of energy that no work paid
+ * for. A passive contact then creates energy: an elastic, sticking oblique impact left the
+ * contact point ~1 % faster than it came (tests/test_oblique.c). Mindlin & Deresiewicz
+ * (1953): the rim that a normal-load increase adds to the contact area carries no traction,
+ * so the tangential force stays as it was; the scaling does exactly that, and stored energy
+ * (1/2) kt s^2 = F^2 / (2 kt) can only fall with it. On unloading s is kept and the force
+ * falls with kt, which releases energy to the microslip at the shrinking rim (LAMMPS's
+ * mindlin_rescale/force treats both directions the same way).
  */
 #include <granite/plugin.h>
 
@@ -178,6 +190,16 @@ static double *slot(const gr_contact_batch *b, size_t k)
     return (double *)((char *)b->state + k * b->state_stride);
 }
 
+/* Step 0, Mindlin only: st[3] holds last step's kt (0 for a new contact, whose s is 0) */
+static inline void keep_force_on_loading(double st[4], double kt)
+{
+    double kp = st[3];
+    double keep = kt > kp && kp > 0.0 ? kp / kt : 1.0;
+    for (int a = 0; a < 3; a++)
+        st[a] *= keep;
+    st[3] = kt;
+}
+
 /* kt for contact k: constant, or Mindlin from the pair table. 'mindlin' is a literal at
  * each call site, so the test folds away in each copy of the loops. */
 static inline double stiffness(const coulomb *c, const gr_contact_batch *b, size_t k,
@@ -198,7 +220,10 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
     double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1], *restrict f2 = b->ft[2];
     for (size_t k = 0; k < n; k++) {
         double nv[3] = {n0[k], n1[k], n2[k]}, v[3] = {v0[k], v1[k], v2[k]}, f[3];
-        slide(slot(b, k), nv, v, stiffness(c, b, k, mindlin), mu * fabs(fn[k]), gt, dt, f);
+        double *st = slot(b, k), kt = stiffness(c, b, k, mindlin);
+        if (mindlin)
+            keep_force_on_loading(st, kt);
+        slide(st, nv, v, kt, mu * fabs(fn[k]), gt, dt, f);
         f0[k] = f[0];
         f1[k] = f[1];
         f2[k] = f[2];
@@ -216,7 +241,10 @@ static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
     double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1];
     for (size_t k = 0; k < n; k++) {
         double nv[3] = {n0[k], n1[k], 0.0}, v[3] = {v0[k], v1[k], 0.0}, f[3];
-        slide(slot(b, k), nv, v, stiffness(c, b, k, mindlin), mu * fabs(fn[k]), gt, dt, f);
+        double *st = slot(b, k), kt = stiffness(c, b, k, mindlin);
+        if (mindlin)
+            keep_force_on_loading(st, kt);
+        slide(st, nv, v, kt, mu * fabs(fn[k]), gt, dt, f);
         f0[k] = f[0];
         f1[k] = f[1];
     }
@@ -244,7 +272,7 @@ static const gr_plugin plugin = {
     "1.0",
     "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot",
     spec,
-    3 * sizeof(double),
+    4 * sizeof(double),   /* s, and the last kt of a Mindlin contact */
     GR_NEED_VT | GR_NEED_FN | GR_NEED_MATERIAL,
     GR_PROVIDE_FT,
     create,

@@ -1,0 +1,375 @@
+/* The command line: --set overrides (through the CLI and the embedding API), `granite
+ * plugins` listing and detail, and `granite check` printing the resolved chain, fields and
+ * passes. Expected plugin files, versions, defaults and ranges are read from the registry,
+ * not written down here, so the tests follow the plugins. */
+#include "support.h"
+#include "../cli/cli.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *base_scene =
+    "dimension = 2;\n"
+    "gravity = [0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = {\n"
+    "  normal = { law = \"hertz\"; };\n"
+    "  rolling = { law = \"a\"; mu_r = 0.3; };\n"   /* line 6 */
+    "};\n"
+    "walls = ( { name = \"AB\"; law = \"belt\"; point = [0.0, 0.0]; normal = [0.0, 1.0];\n"
+    "            speed = 0.05; },\n"
+    "          { name = \"CD\"; law = \"belt\"; point = [0.0, 0.5]; normal = [0.0, -1.0];\n"
+    "            speed = 0.07; } );\n"
+    "particles = ( { generator = \"points\"; x = [0.0, 0.01, 0.03, 0.01];\n"
+    "                r = [0.005, 0.005]; material = \"glass\"; } );\n"
+    "time = { step = \"auto\"; duration = 0.001; };\n";
+
+static void assert_has(const char *text, const char *part)
+{
+    if (!strstr(text, part))
+        fail_msg("expected \"%s\" in:\n%s", part, text);
+}
+
+static void assert_lacks(const char *text, const char *part)
+{
+    if (strstr(text, part))
+        fail_msg("did not expect \"%s\" in:\n%s", part, text);
+}
+
+/* `granite check FILE ARGS` on text; returns the exit code */
+static int check(const char *text, const char *args, char **out)
+{
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "check %s %s", t_write("scene.cfg", text), args ? args : "");
+    return t_cli(NULL, cmd, out);
+}
+
+/* the part of check's output that describes wall `name`, up to the next wall (malloc'd) */
+static char *wall_section(const char *out, const char *name)
+{
+    char head[64];
+    snprintf(head, sizeof head, "wall %s:", name);
+    const char *a = strstr(out, head);
+    if (!a)
+        fail_msg("no %s in:\n%s", head, out);
+    const char *b = strstr(a + 1, "\nwall ");
+    const char *c = strstr(a, "\nfields");
+    const char *end = b && (!c || b < c) ? b : c ? c : a + strlen(a);
+    return strndup(a, (size_t)(end - a));
+}
+
+/* ---- --set ------------------------------------------------------------------------------- */
+
+static void set_overrides_a_value(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(check(base_scene, NULL, &out), EXIT_OK);
+    assert_has(out, "mu_r = 0.3 1\n");
+    free(out);
+    assert_int_equal(check(base_scene, "--set contact.rolling.mu_r=0.1", &out), EXIT_OK);
+    assert_has(out, "mu_r = 0.1 1\n");
+    assert_lacks(out, "mu_r = 0.3");
+    free(out);
+    /* an integer on the command line still fits a number the file gave as a float */
+    assert_int_equal(check(base_scene, "--set=contact.rolling.mu_r=1", &out), EXIT_OK);
+    assert_has(out, "mu_r = 1 1\n");
+    free(out);
+}
+
+/* walls is a list; its elements are reached by their name, or by [index] */
+static void set_list_element_by_name(void **state)
+{
+    (void)state;
+    char *out, *ab, *cd;
+    assert_int_equal(check(base_scene, "--set walls.CD.speed=0.1", &out), EXIT_OK);
+    ab = wall_section(out, "AB");
+    cd = wall_section(out, "CD");
+    assert_has(ab, "speed = 0.05 m/s\n");
+    assert_has(cd, "speed = 0.1 m/s\n");
+    free(ab);
+    free(cd);
+    free(out);
+    assert_int_equal(check(base_scene, "--set walls.[0].speed=0.2 "
+                                       "--set walls.AB.measure_length=0.3", &out), EXIT_OK);
+    ab = wall_section(out, "AB");
+    cd = wall_section(out, "CD");
+    assert_has(ab, "speed = 0.2 m/s\n");
+    assert_has(ab, "measure_length = 0.3 m\n");
+    assert_has(cd, "speed = 0.07 m/s\n");
+    assert_has(cd, "measure_length = 0 m (default)\n");
+    free(ab);
+    free(cd);
+    free(out);
+}
+
+/* a parameter, or a whole slot, the file does not have is created */
+static void set_creates_missing(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(check(base_scene, NULL, &out), EXIT_OK);
+    assert_has(out, "clamp = true 1 (default)\n");
+    assert_has(out, "damping    (none)\n");
+    free(out);
+    assert_int_equal(check(base_scene, "--set contact.rolling.clamp=false "
+                                       "--set contact.damping.law=tsuji "
+                                       "--set contact.damping.e=0.6", &out), EXIT_OK);
+    assert_has(out, "clamp = false 1\n");
+    assert_has(out, "damping    tsuji ");
+    assert_has(out, "e = 0.6 1\n");
+    free(out);
+}
+
+static void set_rejects_bad_overrides(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *set, *expect;
+    } bad[] = {
+        {"contact.rolling.mu_r=abc", ":6: --set 'contact.rolling.mu_r=abc': value 'abc' does "
+                                     "not fit the setting's type"},
+        {"dimension=2.5", ":1: --set 'dimension=2.5': value '2.5' does not fit"},
+        {"contact.rolling=1", ":6: --set 'contact.rolling=1': value '1' does not fit"},
+        {"walls.XY.speed=1", "--set 'walls.XY.speed=1': no setting 'XY'"},
+        {"walls.[5].speed=1", "--set 'walls.[5].speed=1': no setting '[5]'"},
+        {"dimension.x=1", "'dimension' is a value, not a group"},
+        {"contact.rolling.mu_r", "--set 'contact.rolling.mu_r': expected key.path=value"},
+        /* created, then refused by the plugin's spec, with where it came from */
+        {"contact.rolling.zz=1", "scene.cfg (--set): rolling 'a': unknown parameter 'zz' "
+                                 "(known: mu_r, clamp)"},
+        /* applied before validation: the range check names the file's line */
+        {"contact.rolling.mu_r=-1", "scene.cfg:6: rolling 'a': 'mu_r' must be >= 0 (got -1)"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        char args[512], *out;
+        snprintf(args, sizeof args, "--set %s", bad[k].set);
+        int rc = check(base_scene, args, &out);
+        print_message("--set %s -> exit %d: %s", bad[k].set, rc, out);
+        assert_int_equal(rc, EXIT_INPUT);
+        assert_has(out, bad[k].expect);
+        assert_lacks(out, "\nok\n");
+        free(out);
+    }
+}
+
+/* the same overrides through the embedding API */
+static char *describe(const gr_sim *sim)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    assert_non_null(f);
+    gr_sim_describe(sim, f);
+    fclose(f);
+    return text;
+}
+
+static void set_through_api(void **state)
+{
+    (void)state;
+    const char *sets[] = {"contact.rolling.mu_r=0.125", "walls.AB.speed=0.1",
+                          "contact.rolling.clamp=false"};
+    t_sim t;
+    t_sim_open(&t, base_scene, sets, 3);
+    char *text = describe(t.sim);
+    char *ab = wall_section(text, "AB");
+    assert_has(text, "mu_r = 0.125 1\n");
+    assert_has(text, "clamp = false 1\n");
+    assert_has(ab, "speed = 0.1 m/s\n");
+    free(ab);
+    free(text);
+    t_sim_close(&t);
+
+    gr_diag d = {0};
+    gr_scenario *sc = NULL;
+    const char *bad[] = {"walls.XY.speed=1"};
+    assert_int_equal(gr_scenario_load("api.cfg", base_scene, bad, 1, &sc, &d), GR_ERR_INVALID);
+    assert_null(sc);
+    assert_has(d.msg, "no setting 'XY' in api.cfg");
+}
+
+/* ---- granite plugins --------------------------------------------------------------------- */
+
+/* every parameter of the plugin is shown with its unit, default and range, as its spec says */
+static void expect_param_lines(const char *out, const gr_plugin *p)
+{
+    for (int k = 0; p->params && p->params[k].name; k++) {
+        const gr_param_spec *s = &p->params[k];
+        char head[64], part[160];
+        snprintf(head, sizeof head, "\n  %s ", s->name);
+        const char *line = strstr(out, head);
+        if (!line)
+            fail_msg("parameter %s of %s not shown:\n%s", s->name, p->name, out);
+        char *one = strndup(line + 1, strcspn(line + 1, "\n"));
+        snprintf(part, sizeof part, "[%s]", s->unit ? s->unit : "");
+        assert_has(one, part);
+        if (s->required) {
+            assert_has(one, "required");
+        } else if (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT) {
+            snprintf(part, sizeof part, "default %g", s->def);
+            assert_has(one, part);
+        }
+        if (s->min <= s->max && (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT)) {
+            snprintf(part, sizeof part, "range [%g, %g]", s->min, s->max);
+            assert_has(one, part);
+        }
+        free(one);
+    }
+}
+
+static void plugins_name_shows_spec(void **state)
+{
+    (void)state;
+    static const struct {
+        gr_kind kind;
+        const char *name;
+    } which[] = {{GR_KIND_ROLLING, "a"}, {GR_KIND_NORMAL, "hertz"}, {GR_KIND_BOUNDARY, "belt"}};
+    gr_diag d = {0};
+    gr_registry *reg;
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    for (size_t k = 0; k < sizeof which / sizeof *which; k++) {
+        const char *file;
+        const gr_plugin *p = gr_registry_find(reg, which[k].kind, which[k].name, &file);
+        assert_non_null(p);
+        char args[64], head[256], *out;
+        snprintf(args, sizeof args, "plugins %s", which[k].name);
+        assert_int_equal(t_cli(NULL, args, &out), EXIT_OK);
+        snprintf(head, sizeof head, "%s plugin '%s' %s\n", gr_kind_name(p->kind), p->name,
+                 p->version);
+        assert_has(out, head);
+        snprintf(head, sizeof head, "file: %s\n", file);
+        assert_has(out, head);
+        expect_param_lines(out, p);
+        free(out);
+    }
+    gr_registry_close(reg);
+}
+
+static void plugins_kind_filters(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(t_cli(NULL, "plugins --kind rolling", &out), EXIT_OK);
+    gr_diag d = {0};
+    gr_registry *reg;
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    size_t rolling = 0;
+    for (size_t k = 0; k < gr_registry_count(reg); k++) {
+        const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
+        char line[128];
+        snprintf(line, sizeof line, "%-10s %-12s %-6s ", gr_kind_name(p->kind), p->name,
+                 p->version);
+        if (p->kind == GR_KIND_ROLLING) {
+            assert_has(out, line);
+            rolling++;
+        } else {
+            assert_lacks(out, line);
+        }
+    }
+    gr_registry_close(reg);
+    /* one line per rolling plugin and nothing else */
+    size_t lines = 0;
+    for (const char *s = out; (s = strchr(s, '\n')); s++)
+        lines++;
+    print_message("%zu rolling plugins, %zu lines listed\n", rolling, lines);
+    assert_true(rolling >= 3);
+    assert_int_equal(lines, rolling);
+    free(out);
+}
+
+static void plugins_unknown(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(t_cli(NULL, "plugins no-such-law", &out), EXIT_INPUT);
+    assert_has(out, "no plugin named 'no-such-law'");
+    free(out);
+    /* a real name under another kind is still not there */
+    assert_int_equal(t_cli(NULL, "plugins --kind rolling hertz", &out), EXIT_INPUT);
+    free(out);
+    assert_int_equal(t_cli(NULL, "plugins --kind twisting", &out), EXIT_USAGE);
+    assert_has(out, "unknown kind 'twisting'");
+    free(out);
+}
+
+/* ---- granite check ----------------------------------------------------------------------- */
+
+/* "SLOT NAME VERSION  FILE" for kind/name, from the registry */
+static void expect_chain_line(const char *out, gr_registry *reg, const char *slot, gr_kind kind,
+                              const char *name)
+{
+    const char *file;
+    const gr_plugin *p = gr_registry_find(reg, kind, name, &file);
+    assert_non_null(p);
+    char line[1200];
+    snprintf(line, sizeof line, "%-10s %s %s  %s\n", slot, name, p->version, file);
+    assert_has(out, line);
+}
+
+static void check_prints_chain_fields_passes(void **state)
+{
+    (void)state;
+    gr_diag d = {0};
+    gr_registry *reg;
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    char *out;
+    assert_int_equal(check(base_scene, NULL, &out), EXIT_OK);
+    expect_chain_line(out, reg, "normal", GR_KIND_NORMAL, "hertz");
+    expect_chain_line(out, reg, "rolling", GR_KIND_ROLLING, "a");
+    assert_has(out, "damping    (none)\n");
+    assert_has(out, "tangential (none)\n");
+    const char *wfile;
+    const gr_plugin *belt = gr_registry_find(reg, GR_KIND_BOUNDARY, "belt", &wfile);
+    char line[1200];
+    snprintf(line, sizeof line, "wall AB: boundary belt %s  %s\n", belt->version, wfile);
+    assert_has(out, line);
+    assert_has(out, "dimension  2\nparticles  2\n");
+    /* a rolling law needs spin: 2D keeps one component of it */
+    assert_has(out, " omega[1] torque[1]");
+    assert_has(out, "passes     gravity ");
+    assert_has(out, " wall-contacts");
+    assert_has(out, " spin-integration");
+    assert_has(out, "\nok\n");
+    free(out);
+
+    /* no rolling, tangential, walls or gravity: none of their fields or passes */
+    static const char *bare =
+        "dimension = 3;\n"
+        "gravity = [0.0, 0.0, 0.0];\n"
+        "contact = { normal = { law = \"hertz\"; }; };\n"
+        "particles = ( { generator = \"points\"; x = [0.0, 0.0, 0.0]; r = [0.005]; } );\n"
+        "time = { duration = 0.001; };\n";
+    assert_int_equal(check(bare, NULL, &out), EXIT_OK);
+    expect_chain_line(out, reg, "normal", GR_KIND_NORMAL, "hertz");
+    assert_has(out, "rolling    (none)\n");
+    assert_has(out, "fields     position[3] velocity[3] force[3] radius mass\n");
+    assert_lacks(out, "omega");
+    assert_lacks(out, "gravity");
+    assert_lacks(out, "wall");
+    assert_lacks(out, "spin-integration");
+    free(out);
+
+    /* a rolling slot created from the command line brings spin, in 3D three components */
+    assert_int_equal(check(bare, "--set contact.rolling.law=a", &out), EXIT_OK);
+    assert_has(out, " omega[3] torque[3]");
+    free(out);
+    gr_registry_close(reg);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(set_overrides_a_value),
+        cmocka_unit_test(set_list_element_by_name),
+        cmocka_unit_test(set_creates_missing),
+        cmocka_unit_test(set_rejects_bad_overrides),
+        cmocka_unit_test(set_through_api),
+        cmocka_unit_test(plugins_name_shows_spec),
+        cmocka_unit_test(plugins_kind_filters),
+        cmocka_unit_test(plugins_unknown),
+        cmocka_unit_test(check_prints_chain_fields_passes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

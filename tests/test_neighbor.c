@@ -1,0 +1,160 @@
+/* The neighbour search finds every contact: for polydisperse random packings (radius ratio
+ * 10, overlaps allowed) in 2D and 3D, the number of pairs in contact that the simulation
+ * reports equals a brute-force count over all pairs, after the first step and again at
+ * many steps while the particles stream through each other and the Verlet list is rebuilt.
+ *
+ * The comparison is exact (an integer): the brute force repeats the core's test
+ * (|x_i - x_j|^2 < (r_i + r_j)^2, summed over the axes in the same order), so no tolerance
+ * is needed. The material is so soft (E = 1 Pa) that contact forces change no velocity
+ * noticeably: the particles move on straight lines, which makes sure they really travel
+ * several skins (the list's skin is 0.5 r_max = 0.5 mm; a particle that moves half of it
+ * forces a rebuild) while the contacts keep changing. */
+#include "t_scene.h"
+
+#include <stdint.h>
+#include <string.h>
+
+#define N_PARTICLES 2000
+#define R_MIN 1.0e-4
+#define R_MAX 1.0e-3
+#define V_MAX 1.0          /* m/s per component */
+#define DT 1.0e-5          /* s: 10 um a step at V_MAX */
+#define N_CHECKS 30
+#define STEPS_BETWEEN 10   /* 100 um between checks; 3 mm, 12 skins, over the run */
+
+static const t_material jelly = {"jelly", 2500.0, 1.0, 0.25};
+
+static uint64_t rng_state;
+static double uniform(double lo, double hi)
+{
+    uint64_t z = (rng_state += 0x9e3779b97f4a7c15u);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+    z ^= z >> 31;
+    return lo + (hi - lo) * (double)(z >> 11) * 0x1.0p-53;
+}
+
+static size_t brute_force_contacts(const gr_sim *sim)
+{
+    int dim = gr_sim_dim(sim);
+    size_t n = gr_sim_count(sim), count = 0;
+    const double *x[3] = {NULL}, *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
+    for (int a = 0; a < dim; a++)
+        x[a] = gr_sim_field(sim, GR_FIELD_POSITION, a);
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = i + 1; j < n; j++) {
+            double r2 = 0, rs = r[i] + r[j];
+            for (int a = 0; a < dim; a++) {
+                double dx = x[a][i] - x[a][j];
+                r2 += dx * dx;
+            }
+            count += r2 < rs * rs;
+        }
+    return count;
+}
+
+/* largest distance any particle moved from where it started */
+static double max_travel(const gr_sim *sim, const double *x0)
+{
+    int dim = gr_sim_dim(sim);
+    double worst = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++) {
+        double d2 = 0;
+        for (int a = 0; a < dim; a++) {
+            double d = gr_sim_field(sim, GR_FIELD_POSITION, a)[i] - x0[i * (size_t)dim + a];
+            d2 += d * d;
+        }
+        worst = fmax(worst, sqrt(d2));
+    }
+    return worst;
+}
+
+/* side: edge of the region the centres are drawn in; outliers: particles put 10 m away,
+ * so the bounding box is huge and the cell grid has to coarsen */
+static void packing(int dim, double side, int outliers, uint64_t seed)
+{
+    rng_state = seed;
+    size_t n = N_PARTICLES;
+    double *x = malloc(n * (size_t)dim * sizeof *x), *v = malloc(n * (size_t)dim * sizeof *v);
+    double *r = malloc(n * sizeof *r);
+    assert_true(x && v && r);
+    for (size_t i = 0; i < n; i++) {
+        r[i] = uniform(R_MIN, R_MAX);
+        for (int a = 0; a < dim; a++) {
+            x[i * (size_t)dim + a] = uniform(0.0, side) + ((int)i < outliers ? 10.0 * (a + 1) : 0.0);
+            v[i * (size_t)dim + a] = uniform(-V_MAX, V_MAX);
+        }
+    }
+    sbuf b = {0};
+    sb_add(&b, "dimension = %d;\n", dim);
+    sb_materials(&b, &jelly, 1);
+    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
+    sb_add(&b, "particles = ( { generator = \"points\"; ");
+    sb_list(&b, "x", x, n * (size_t)dim);
+    sb_list(&b, "r", r, n);
+    sb_list(&b, "v", v, n * (size_t)dim);
+    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    t_sim t;
+    t_sim_open(&t, b.s, NULL, 0);
+    free(b.s);
+    size_t min_seen = SIZE_MAX, max_seen = 0;
+    for (int c = 0; c <= N_CHECKS; c++) {
+        t_step(t.sim, c == 0 ? 1 : STEPS_BETWEEN);
+        size_t got = gr_sim_contact_count(t.sim), want = brute_force_contacts(t.sim);
+        if (c % 10 == 0)
+            print_message("%dD, %d outliers, step %ld: %zu pairs in contact (brute force "
+                          "%zu), largest travel %.2f mm\n", dim, outliers, gr_sim_steps(t.sim),
+                          got, want, 1e3 * max_travel(t.sim, x));
+        if (got != want)
+            fail_msg("%dD step %ld: the simulation sees %zu contacts, brute force %zu", dim,
+                     gr_sim_steps(t.sim), got, want);
+        min_seen = want < min_seen ? want : min_seen;
+        max_seen = want > max_seen ? want : max_seen;
+    }
+    /* the check means something only with many contacts, and contacts that changed */
+    assert_true(min_seen > n / 4);
+    assert_true(max_seen != min_seen);
+    /* several skins travelled: the list must have been rebuilt along the way */
+    assert_true(max_travel(t.sim, x) > 4 * 0.5 * R_MAX);
+    t_sim_close(&t);
+    free(x);
+    free(v);
+    free(r);
+}
+
+/* region sizes give a dense, heavily overlapping packing (solid fraction ~0.4 in 3D,
+ * ~0.5 in 2D, counting overlaps twice) */
+static void packing_3d(void **state)
+{
+    (void)state;
+    packing(3, 0.018, 0, 1);
+}
+
+static void packing_2d(void **state)
+{
+    (void)state;
+    packing(2, 0.068, 0, 2);
+}
+
+static void packing_3d_outliers(void **state)
+{
+    (void)state;
+    packing(3, 0.018, 20, 3);
+}
+
+static void packing_2d_outliers(void **state)
+{
+    (void)state;
+    packing(2, 0.068, 20, 4);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(packing_3d),
+        cmocka_unit_test(packing_2d),
+        cmocka_unit_test(packing_3d_outliers),
+        cmocka_unit_test(packing_2d_outliers),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

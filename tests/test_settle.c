@@ -1,0 +1,167 @@
+/* A 2D and a 3D pile of 2000 grains settle under gravity in a box and come to rest on the
+ * floor, which then carries their whole weight.
+ *
+ * The grains have friction (coulomb, mu = 0.5, with a small tangential dashpot) and damping
+ * (tsuji, e = 0.5) between themselves and with the floor; the side walls are frictionless
+ * (their own chain sets mu = 0), so they can push only sideways and the weight has nowhere
+ * to go but the floor. The material is soft (E = 1e7 Pa) so that the automatic step (0.2
+ * Rayleigh times) is large and the test fast.
+ *
+ * Why a wide, shallow pile and gamma_t: tsuji's dashpot grows with the contact stiffness,
+ * and such damping leaves a pile's slow collective modes nearly undamped, about zeta_contact
+ * pi / (2 layers) for the fundamental. A first 2D try, 25 grains wide and 80 layers high,
+ * kept bouncing on the floor as a whole (centre of mass at +-3 cm/s, floor load +-20 %,
+ * kinetic energy halving only every ~0.5 s); ~100 grains wide and ~20 layers high it comes
+ * to rest within a second. The tangential dashpot damps the rocking of sticking contacts,
+ * which friction alone never dissipates (without it the 3D pile kept ~3e-10 J per grain).
+ *
+ * Rest: the kinetic energy per grain stays below KE_REST over a whole window of REST_WINDOW
+ * steps (0.1 s, longer than the slowest mode's period, ~0.05 s: a single low reading can be
+ * the turning point of an oscillation). KE_REST is the energy of a grain of the mean mass at
+ * V_REST = 0.3 mm/s, ~1e-5 of the energy one grain gains falling one radius. Then the centre
+ * of mass no longer accelerates and the floor's force must equal sum m g; what is left is
+ * M a_cm of the residual motion. TOL_WEIGHT is the brief's 0.5 %; the measured numbers are
+ * printed. */
+#include "t_scene.h"
+
+#include <string.h>
+#include <time.h>
+
+#define N_GRAINS 2000
+#define G 9.81
+#define V_REST 3.0e-4
+#define TOL_WEIGHT 5e-3
+#define MAX_TIME 4.0        /* s of simulated time before giving up */
+#define CHUNK 100           /* steps between rest checks */
+#define REST_WINDOW 4000    /* steps the kinetic energy must stay low */
+#define GAMMA_T 0.1         /* N s/m, ~0.25 of critical for a typical contact here */
+
+static const t_material glass = {"glass", 2500.0, 1.0e7, 0.25};
+#define R_LO 1.5e-3
+#define R_HI 2.5e-3
+
+typedef struct box {
+    int dim;
+    double size[3];         /* region the grains are drawn in; the box is as wide */
+} box;
+
+static void sb_wall(sbuf *b, int dim, const char *name, int axis, double at, double sign,
+                    int frictionless)
+{
+    double p[3] = {0}, n[3] = {0};
+    p[axis] = at;
+    n[axis] = sign;
+    sb_add(b, "  { name = \"%s\"; law = \"wall\"; ", name);
+    if (dim == 3)
+        sb_add(b, "point = [%.17e, %.17e, %.17e]; normal = [%.1f, %.1f, %.1f]; ", p[0], p[1],
+               p[2], n[0], n[1], n[2]);
+    else
+        sb_add(b, "point = [%.17e, %.17e]; normal = [%.1f, %.1f]; ", p[0], p[1], n[0], n[1]);
+    if (frictionless)
+        sb_add(b, "contact = { tangential = { law = \"coulomb\"; mu = 0.0; }; }; ");
+    sb_add(b, "},\n");
+}
+
+static char *scene(const box *bx)
+{
+    int dim = bx->dim, up = dim - 1;
+    sbuf b = {0};
+    sb_add(&b, "dimension = %d;\n", dim);
+    sb_add(&b, dim == 3 ? "gravity = [0.0, 0.0, %.17e];\n" : "gravity = [0.0, %.17e];\n", -G);
+    sb_materials(&b, &glass, 1);
+    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; "
+               "e = 0.5; }; tangential = { law = \"coulomb\"; mu = 0.5; gamma_t = %.17e; }; };\n",
+           GAMMA_T);
+    sb_add(&b, "walls = (\n");
+    sb_wall(&b, dim, "floor", up, 0.0, 1.0, 0);
+    const char *names[2][2] = {{"left", "right"}, {"front", "back"}};
+    for (int a = 0; a < up; a++) {
+        sb_wall(&b, dim, names[a][0], a, 0.0, 1.0, 1);
+        sb_wall(&b, dim, names[a][1], a, bx->size[a], -1.0, 1);
+    }
+    b.n -= 2;   /* drop the last ",\n" */
+    sb_add(&b, "\n);\nparticles = ( { generator = \"random\"; count = %d; seed = 7; "
+               "radius = [%.17e, %.17e]; ", N_GRAINS, R_LO, R_HI);
+    double lo[3] = {0};
+    sb_list(&b, "min", lo, (size_t)dim);
+    sb_list(&b, "max", bx->size, (size_t)dim);
+    sb_add(&b, "} );\ntime = { step = \"auto\"; fraction = 0.2; };\n");
+    return b.s;
+}
+
+static void settle(const box *bx)
+{
+    int dim = bx->dim, up = dim - 1;
+    char *text = scene(bx);
+    t_sim t;
+    t_sim_open(&t, text, NULL, 0);
+    free(text);
+    gr_sim *sim = t.sim;
+    size_t n = gr_sim_count(sim);
+    assert_int_equal(n, N_GRAINS);
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
+    double weight = 0, mass = 0;
+    for (size_t i = 0; i < n; i++)
+        mass += m[i];
+    weight = mass * G;
+    double ke_rest = 0.5 * (mass / (double)n) * V_REST * V_REST;
+    clock_t c0 = clock();
+    double ke = INFINITY;
+    long quiet_since = -1;   /* first step of the current run of low readings */
+    while (gr_sim_time(sim) < MAX_TIME) {
+        t_step(sim, CHUNK);
+        double now = gr_sim_kinetic_energy(sim) / (double)n;
+        ke = quiet_since < 0 || now > ke ? now : ke;   /* the largest over the quiet run */
+        if (now >= ke_rest)
+            quiet_since = -1;
+        else if (quiet_since < 0)
+            quiet_since = gr_sim_steps(sim);
+        if (quiet_since >= 0 && gr_sim_steps(sim) - quiet_since >= REST_WINDOW)
+            break;
+    }
+    double secs = (double)(clock() - c0) / CLOCKS_PER_SEC;
+    print_message("%dD: dt = %.3e s, at rest (KE per grain <= %.3e J < %.3e J for %d steps) after %.3f s "
+                  "simulated, %ld steps, %.1f s CPU, %zu contacts\n", dim, gr_sim_dt(sim), ke,
+                  ke_rest, REST_WINDOW, gr_sim_time(sim), gr_sim_steps(sim), secs,
+                  gr_sim_contact_count(sim));
+    if (!(quiet_since >= 0 && gr_sim_steps(sim) - quiet_since >= REST_WINDOW))
+        fail_msg("%dD: not at rest after %g s (KE per grain %g J)", dim, MAX_TIME, ke);
+    /* the floor is wall 0; the side walls are frictionless and so carry no weight */
+    gr_wall_stats st;
+    assert_int_equal(gr_sim_wall_stats(sim, 0, &st), GR_OK);
+    assert_string_equal(st.name, "floor");
+    char what[120];
+    snprintf(what, sizeof what, "%dD: floor load (N) vs weight (%d floor contacts)", dim,
+             st.contacts);
+    t_close_rel(what, -st.force[up], weight, TOL_WEIGHT);
+    for (int w = 1; w < gr_sim_wall_count(sim); w++) {
+        assert_int_equal(gr_sim_wall_stats(sim, w, &st), GR_OK);
+        print_message("%dD: side wall %s: %d contacts, normal force %.4g N, vertical %.3g N\n",
+                      dim, st.name, st.contacts, st.fn, st.force[up]);
+        assert_true(fabs(st.force[up]) <= 1e-12 * weight);   /* mu = 0: no shear at all */
+    }
+    t_sim_close(&t);
+}
+
+static void settle_2d(void **state)
+{
+    (void)state;
+    box bx = {2, {0.4, 0.2, 0.0}};     /* ~100 grains wide */
+    settle(&bx);
+}
+
+static void settle_3d(void **state)
+{
+    (void)state;
+    box bx = {3, {0.05, 0.05, 0.12}};  /* ~12 x 12 grains */
+    settle(&bx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(settle_2d),
+        cmocka_unit_test(settle_3d),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
