@@ -23,6 +23,7 @@ int cli_fail(const gr_diag *d);
 int cmd_run(int argc, char **argv);
 int cmd_check(int argc, char **argv);
 int cmd_plugins(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
 int cmd_plugin_check(int argc, char **argv);   /* plugin_check.c */
 int cmd_ab(int argc, char **argv);
 

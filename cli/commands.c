@@ -33,7 +33,7 @@ typedef struct run_args {
     const char *sets[MAX_SETS];
     int nsets;
     const char *out_dir;
-    int force, quiet;
+    int force, quiet, threads;
 } run_args;
 
 static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
@@ -51,6 +51,23 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
                 a->sets[a->nsets++] = s + 6;
         } else if ((!strcmp(s, "-o") || !strcmp(s, "--out")) && k + 1 < argc) {
             a->out_dir = argv[++k];
+        } else if (!strcmp(s, "--preset") && k + 1 < argc) {
+            const char *name = argv[++k];
+            if (!strcmp(name, "paper")) {
+                /* the paper's stiffness; the scenario files are the fast preset */
+                if (a->nsets < MAX_SETS)
+                    a->sets[a->nsets++] = "materials.[0].E=1.0e10";
+            } else if (strcmp(name, "fast") != 0) {
+                fprintf(stderr, "granite %s: unknown preset '%s' (known: fast, paper)\n", cmd,
+                        name);
+                return EXIT_USAGE;
+            }
+        } else if (!strcmp(s, "--threads") && k + 1 < argc) {
+            a->threads = atoi(argv[++k]);
+            if (a->threads < 1) {
+                fprintf(stderr, "granite %s: --threads needs a positive number\n", cmd);
+                return EXIT_USAGE;
+            }
         } else if (!strcmp(s, "--force")) {
             a->force = 1;
         } else if (!strcmp(s, "--quiet") || !strcmp(s, "-q")) {
@@ -104,14 +121,19 @@ static void close_sim(gr_registry *reg, gr_scenario *sc, gr_sim *sim)
 int cmd_run(int argc, char **argv)
 {
     if (wants_help(argc, argv)) {
-        printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--force] "
-               "[--quiet]\n\n"
+        printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--preset fast|paper]"
+               "\n                   [--threads N] [--force] [--quiet]\n\n"
                "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
                "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
                "forces and stresses), particles_*.vtu and particles.pvd (ParaView).\n"
                "--set overrides any scenario value, e.g. --set contact.rolling.mu_r=0.2 or\n"
                "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
-               "one. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
+               "one. --preset paper sets the paper's stiffness E = 10 GPa (the scenario files\n"
+               "are the fast preset, E = 10 MPa). --threads N sets the worker threads\n"
+               "(default GRANITE_THREADS or all cores; results are bit-identical for a fixed\n"
+               "count). A stage with cache = true reuses its settled state from\n"
+               "GRANITE_CACHE_DIR (default ~/.cache/granite) while the scene is unchanged;\n"
+               "GRANITE_NO_CACHE=1 recomputes. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
                "otherwise, none with --quiet.\n");
         return EXIT_OK;
     }
@@ -119,7 +141,7 @@ int cmd_run(int argc, char **argv)
     int rc = parse_run_args(argc, argv, &a, "run");
     if (rc)
         return rc;
-    gr_run_options opt = {.out_dir = a.out_dir, .force = a.force,
+    gr_run_options opt = {.out_dir = a.out_dir, .force = a.force, .threads = a.threads,
                           .progress = a.quiet ? 0 : isatty(2) ? 2 : 1};
     gr_registry *reg = NULL;
     gr_scenario *sc = NULL;

@@ -14,6 +14,8 @@ static void usage(FILE *f)
             "                                                 embedded belt-vortex scene)\n"
             "  check SCENARIO [--set key=value]...            validate and print the plugin\n"
             "                                                 chain, fields and passes\n"
+            "  compare DIR_A DIR_B                            compare two runs' stresses\n"
+            "                                                 and trajectories\n"
             "  plugins [--kind KIND] [NAME]                   list plugins, or show one's\n"
             "                                                 parameters\n"
             "  plugin-check FILE.so [--params TEXT]           test a plugin file against the ABI\n"
@@ -47,6 +49,8 @@ int main(int argc, char **argv)
         return cmd_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "plugins"))
         return cmd_plugins(argc - 1, argv + 1);
+    if (!strcmp(cmd, "compare"))
+        return cmd_compare(argc - 1, argv + 1);
     if (!strcmp(cmd, "plugin-check"))
         return cmd_plugin_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "ab"))

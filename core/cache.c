@@ -149,6 +149,13 @@ int gr_cache_save(gr_sim *sim, int stage, gr_diag *d)
         return gr_diag_set(d, GR_ERR_IO, "cannot create cache folder %s: %s", dir,
                            strerror(errno));
     gr_cache_path(sim, stage, path, sizeof path);
+    /* the saved state carries its forces, so a run that loads it and this run both start
+     * the next stage from the same evaluation */
+    if (!sim->forces_valid) {
+        int rc = gr_sim_compute_forces(sim, d);
+        if (rc)
+            return rc;
+    }
     int saved = sim->stage;
     sim->stage = stage + 1;   /* the saved state resumes with the next stage */
     int rc = gr_checkpoint_write(sim, path, d);

@@ -153,7 +153,7 @@ int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
     gr_particles *p = (gr_particles *)&sim->p;
     buf b = {0};
     put(&b, MAGIC, 8);
-    header h = {.version = 1, .dim = (uint32_t)sim->dim, .rot = p->rot,
+    header h = {.version = 2, .dim = (uint32_t)sim->dim, .rot = p->rot,
                 .nwalls = (uint32_t)sim->nwalls, .n = p->n,
                 .pair_state = sim->chain.state_size, .npairs = touching(&sim->nb),
                 .time = sim->time, .dt = sim->dt, .next_out = sim->next_out,
@@ -172,6 +172,7 @@ int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
         const gr_wall *wl = &sim->walls[w];
         uint64_t hdr[2] = {wl->chain.state_size, wl->nkeys};
         put(&b, hdr, sizeof hdr);
+        put(&b, &wl->stats, sizeof wl->stats);   /* measured totals, escape counts */
         put(&b, wl->keys, wl->nkeys * sizeof(uint64_t));
         put(&b, wl->hist, wl->nkeys * wl->chain.state_size);
     }
@@ -190,7 +191,7 @@ static int refuse(gr_diag *d, const char *path, const char *what)
 
 static int check_header(const gr_sim *sim, const header *h, const char *path, gr_diag *d)
 {
-    if (h->version != 1)
+    if (h->version != 2)
         return refuse(d, path, "unknown format version");
     if (h->dim != (uint32_t)sim->dim || h->rot != (uint32_t)sim->p.rot ||
         h->nwalls != (uint32_t)sim->nwalls || h->pair_state != sim->chain.state_size)
@@ -232,6 +233,7 @@ typedef struct image {
     uint64_t *wkeys[64];
     unsigned char *whist[64];
     uint64_t wn[64];
+    gr_wall_stats wstats[64];
 } image;
 
 static void image_free(image *im)
@@ -273,6 +275,7 @@ static int parse(const gr_sim *sim, buf *b, image *im, const char *path, gr_diag
         if (b->bad || hdr[0] != S || hdr[1] > (b->n - b->at) / (8 + S))
             return refuse(d, path, "wall history does not match the scene");
         im->wn[w] = hdr[1];
+        get(b, &im->wstats[w], sizeof im->wstats[w]);
         im->wkeys[w] = malloc(hdr[1] * 8 + 1);
         im->whist[w] = malloc(hdr[1] * S + 1);
         get(b, im->wkeys[w], hdr[1] * 8);
@@ -373,6 +376,8 @@ int gr_checkpoint_read(gr_sim *sim, const char *path, int *touched, gr_diag *d)
         wl->keys = im.wkeys[w];
         wl->hist = im.whist[w];
         wl->nkeys = wl->capkeys = im.wn[w];
+        wl->stats = im.wstats[w];
+        wl->stats.name = wl->name;   /* the saved pointer means nothing in this process */
         im.wkeys[w] = NULL;
         im.whist[w] = NULL;
     }

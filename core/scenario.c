@@ -54,6 +54,8 @@ static config_setting_t *child(config_setting_t *parent, const char *seg)
 
 static int parse_value_type(const char *v)
 {
+    if (v[0] == '[')
+        return CONFIG_TYPE_ARRAY;
     if (!strcmp(v, "true") || !strcmp(v, "false"))
         return CONFIG_TYPE_BOOL;
     char *end;
@@ -67,9 +69,35 @@ static int parse_value_type(const char *v)
     return CONFIG_TYPE_STRING;
 }
 
+/* "[1, 2.5, 3]": replaces the elements of an array or list with these numbers */
+static int assign_list(config_setting_t *s, const char *v)
+{
+    if (config_setting_type(s) != CONFIG_TYPE_ARRAY && config_setting_type(s) != CONFIG_TYPE_LIST)
+        return 0;
+    while (config_setting_length(s) > 0)
+        config_setting_remove_elem(s, 0);
+    const char *p = v + 1;
+    for (;;) {
+        char *end;
+        double x = strtod(p, &end);
+        if (end == p)
+            break;
+        config_setting_t *e = config_setting_add(s, NULL, CONFIG_TYPE_FLOAT);
+        if (!e || !config_setting_set_float(e, x))
+            return 0;
+        p = end + strspn(end, " ");
+        if (*p != ',')
+            break;
+        p++;
+    }
+    return *p == ']' && p[1] == 0;
+}
+
 /* assign text to s keeping the type the file gave it where the text allows */
 static int assign(config_setting_t *s, const char *v)
 {
+    if (v[0] == '[')
+        return assign_list(s, v);
     int t = parse_value_type(v);
     int have = config_setting_type(s);
     if (have == CONFIG_TYPE_FLOAT && t == CONFIG_TYPE_INT)
@@ -110,7 +138,7 @@ static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
         s = c;
         prev = seg;
     }
-    if (config_setting_is_aggregate(s) || !assign(s, val))
+    if ((config_setting_is_aggregate(s) && val[0] != '[') || !assign(s, val))
         return gr_diag_set(d, GR_ERR_INVALID,
                            "%s:%u: --set '%s': value '%s' does not fit the setting's type",
                            sc->path, config_setting_source_line(s), kv, val);

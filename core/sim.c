@@ -183,6 +183,7 @@ static int stage_begin(gr_sim *sim, gr_diag *d)
 {
     gr_stage *st = &sim->stages[sim->stage];
     sim->stage_t0 = sim->time;
+    sim->next_out = sim->time;   /* output instants count from each stage's start */
     int rc = sim->any_stage_walls ? gr_walls_apply_stage(sim, st->walls, d) : GR_OK;
     if (!rc && sim->check_every > 0 && sim->nwalls)   /* placed outside: caught at once */
         rc = gr_walls_escapes(sim, sim->step, d);

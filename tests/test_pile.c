@@ -1,21 +1,30 @@
-/* Piles: 500 grains poured as a narrow column onto a rough floor spread into a heap that
- * comes to rest under rolling resistance, with an angle of repose that grows with mu_r.
+/* Piles: grains released as a column onto a rough floor spread into a heap that comes to
+ * rest under rolling resistance, with an angle of repose that grows with mu_r; models A
+ * (clamped) and C, 2D and 3D.
  *
- * The scene. Polydisperse spheres (radius 4-6 mm, soft: E = 1e7 Pa, so the automatic step
- * is large) are placed at random in a column 12 grains wide standing on the floor, and let
- * go. The floor is a "rough-floor" of fixed touching spheres of the mean radius, so the base
- * layer can neither slide nor roll away freely; there are no side walls. Friction is
- * Coulomb mu = 0.5 everywhere; the rolling law (model A clamped, or model C) acts between
- * grains and between grains and the floor spheres.
+ * The scene. Polydisperse spheres (radius 4-6 mm, density 2500 kg/m^3, soft: E = 1e6 Pa so
+ * the automatic step is large) are placed at random in a column about as tall as it is wide
+ * (2D: 500 grains in 0.3 m x 0.3 m; 3D: 300 grains in an 8.4 cm cube) standing on the floor,
+ * and let go; there are no side walls. Taller, narrower columns were tried first: their
+ * collapse turns the fall into a long run-out, and the deposit's slope (4-12 deg for
+ * mu_r = 0.05-0.5) then measures the run-out, not the repose. The floor is a "rough-floor"
+ * of fixed touching spheres of the mean radius, so the base layer can neither slide nor roll
+ * away freely. Gravity is -y in 2D and 3D (the rough-floor's height axis). Coulomb mu = 0.5
+ * and Tsuji e = 0.3 everywhere; the rolling law acts between grains and at the floor.
  *
- * Rest: the kinetic energy per grain falls below 1e-5 m g d (mean mass and diameter; a
- * grain moving at 0.5% of sqrt(g d) has that much), checked at the end of the run.
+ * Rest: the translational kinetic energy per grain below 1e-5 m g d (mean mass and diameter;
+ * a grain moving at 0.45% of sqrt(g d), 1.4 mm/s, has that much), at the end of a run of at
+ * most 5 s; the stage stops early once the total kinetic energy per grain is below that.
+ * Translational, because in 3D no law here resists twisting (spin about the contact normal),
+ * so a grain may keep spinning in place on a heap that has stopped.
  *
  * Angle of repose: the top of the highest grain in radial bins one mean diameter wide about
- * the median centre (2D: |x - x_c|, so both flanks pool; 3D: the horizontal distance), from
- * the lowest grain's bottom; a least-squares line through the bins between 20% and 80% of
- * the heap height, so the rounded top and the toe of runaway grains are left out. The same
- * measurement as `granite ab` reports.
+ * the median centre (2D: |x - x_c|, so both flanks pool; 3D: the horizontal distance),
+ * measured from the lowest grain's bottom; a least-squares line through the bins between
+ * 20% and 80% of the heap height, so the rounded top and the toe of runaway grains are left
+ * out. The same measurement as `granite ab` reports. Over three seeds the angle scatters
+ * by about 1.5 deg for one mu_r, while the steps between mu_r = 0.05, 0.2 and 0.5 are 1-7
+ * deg, so the test asserts only the order.
  */
 #include "support.h"
 
@@ -26,10 +35,17 @@
 #include <time.h>
 
 #define G 9.81
+#define REST 1e-5           /* of m g d, translational kinetic energy per grain */
+#define DURATION 5.0        /* s: model A heaps take up to ~4 s to come to rest */
+/* The stage's early stop: total kinetic energy per grain below 1e-7 m g d, in J with the
+ * nominal mean mass (radius uniform in 4-6 mm: <r^3> = 130 mm^3) and diameter (10 mm).
+ * 100 times below REST, because a spreading heap passes through brief lulls at ~REST
+ * between avalanches; stopping at REST itself ended some runs at 1 s on a moving heap. */
+#define UNTIL_KE (1e-7 * 2500.0 * 4.0 / 3.0 * M_PI * 130e-9 * G * 0.01)
 
 typedef struct pile_case {
     int dim;
-    const char *law;        /* "a" or "c" */
+    const char *law;        /* "a" (clamped) or "c" */
     double mu_r;
 } pile_case;
 
@@ -37,35 +53,30 @@ static void scene_text(const pile_case *pc, char *text, size_t n)
 {
     char rolling[160];
     if (!strcmp(pc->law, "a"))
-        snprintf(rolling, sizeof rolling, "rolling = { law = \"a\"; mu_r = %#.6g; clamp = true; };",
-                 pc->mu_r);
+        snprintf(rolling, sizeof rolling, "law = \"a\"; mu_r = %#.6g; clamp = true;", pc->mu_r);
     else
-        snprintf(rolling, sizeof rolling, "rolling = { law = \"c\"; mu_r = %#.6g; };", pc->mu_r);
-    if (pc->dim == 2)
-        snprintf(text, n,
-                 "dimension = 2;\n"
-                 "gravity = [0.0, -9.81];\n"
-                 "materials = ( { name = \"g\"; density = 2500.0; E = %s; nu = 0.25; } );\n"
-                 "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.3; };\n"
-                 "  tangential = { law = \"coulomb\"; mu = %s; }; %s };\n"
-                 "walls = ( { name = \"floor\"; law = \"rough-floor\"; radius = 0.005;"
-                 " spacing = 0.01; x_min = -1.0; x_max = 1.0; y = -0.005; } );\n"
-                 "particles = ( { generator = \"random\"; count = 500; min = [%s];"
-                 " max = [%s]; radius = [0.004, 0.006]; seed = %s; } );\n"
-                 "time = { step = \"auto\"; fraction = 0.2; duration = 3.0; };\n",
-                 getenv("PE"), getenv("PMU"), rolling, getenv("PFLOOR") ? "{ name = \"floor\"; law = \"wall\"; point = [0.0, 0.0, 0.0]; normal = [0.0, 1.0, 0.0]; }" : "{ name = \"floor\"; law = \"rough-floor\"; radius = 0.005; spacing = 0.01; x_min = -0.5; x_max = 0.5; y = -0.005; z_min = -0.5; z_max = 0.5; }", getenv("PMIN"), getenv("PMAX"), getenv("PSEED"));
-    else
-        snprintf(text, n,
-                 "dimension = 3;\n"
-                 "gravity = [0.0, -9.81, 0.0];\n"
-                 "materials = ( { name = \"g\"; density = 2500.0; E = %s; nu = 0.25; } );\n"
-                 "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.3; };\n"
-                 "  tangential = { law = \"coulomb\"; mu = %s; }; %s };\n"
-                 "walls = ( %s );\n"
-                 "particles = ( { generator = \"random\"; count = 500; min = [%s];"
-                 " max = [%s]; radius = [0.004, 0.006]; seed = %s; } );\n"
-                 "time = { step = \"auto\"; fraction = 0.2; duration = 3.0; };\n",
-                 getenv("PE"), getenv("PMU"), rolling, getenv("PMIN"), getenv("PMAX"), getenv("PSEED"));
+        snprintf(rolling, sizeof rolling, "law = \"c\"; mu_r = %#.6g;", pc->mu_r);
+    int d3 = pc->dim == 3;
+    snprintf(text, n,
+             "dimension = %d;\n"
+             "gravity = %s;\n"
+             "materials = ( { name = \"g\"; density = 2500.0; E = 1.0e6; nu = 0.25; } );\n"
+             "contact = {\n"
+             "  normal = { law = \"hertz\"; };\n"
+             "  damping = { law = \"tsuji\"; e = 0.3; };\n"
+             "  tangential = { law = \"coulomb\"; mu = 0.5; };\n"
+             "  rolling = { %s };\n"
+             "};\n"
+             "walls = ( { name = \"floor\"; law = \"rough-floor\"; radius = 0.005;"
+             " spacing = 0.01; x_min = %s; x_max = %s; y = -0.005; %s } );\n"
+             "particles = ( { generator = \"random\"; count = %d; min = %s; max = %s;"
+             " radius = [0.004, 0.006]; seed = 7; } );\n"
+             "time = { step = \"auto\"; fraction = 0.2; };\n"
+             "stages = ( { name = \"pour\"; duration = %#g; until_ke = %.6e; min_time = 0.5; } );\n",
+             pc->dim, d3 ? "[0.0, -9.81, 0.0]" : "[0.0, -9.81]", rolling,
+             d3 ? "-0.5" : "-1.0", d3 ? "0.5" : "1.0", d3 ? "z_min = -0.5; z_max = 0.5;" : "",
+             d3 ? 300 : 500, d3 ? "[-0.042, 0.0, -0.042]" : "[-0.15, 0.0]",
+             d3 ? "[0.042, 0.084, 0.042]" : "[0.15, 0.3]", DURATION, UNTIL_KE);
 }
 
 static double mean(const double *x, size_t n)
@@ -85,6 +96,7 @@ static int cmp(const void *a, const void *b)
 static double median(const double *x, size_t n)
 {
     double *w = malloc(n * sizeof *w);
+    assert_non_null(w);
     memcpy(w, x, n * sizeof *w);
     qsort(w, n, sizeof *w, cmp);
     double m = n % 2 ? w[n / 2] : 0.5 * (w[n / 2 - 1] + w[n / 2]);
@@ -92,13 +104,32 @@ static double median(const double *x, size_t n)
     return m;
 }
 
-/* horizontal distance of grain i from the centre c; up is y (axis 1) in 2D and 3D */
+/* horizontal distance of grain i from the centre c (x, and z in 3D) */
 static double rho(const gr_sim *sim, size_t i, const double *c)
 {
     double dx = gr_sim_field(sim, GR_FIELD_POSITION, 0)[i] - c[0], dz = 0;
     if (gr_sim_dim(sim) == 3)
         dz = gr_sim_field(sim, GR_FIELD_POSITION, 2)[i] - c[1];
     return sqrt(dx * dx + dz * dz);
+}
+
+/* slope of the line through the bins between 20% and 80% of the height H */
+static double flank_deg(const double *top, size_t nb, double width, double H)
+{
+    double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (size_t b = 0; b < nb; b++) {
+        if (!(top[b] >= 0.2 * H && top[b] <= 0.8 * H))
+            continue;
+        double x = ((double)b + 0.5) * width;
+        s1 += 1;
+        sx += x;
+        sy += top[b];
+        sxx += x * x;
+        sxy += x * top[b];
+    }
+    if (s1 < 3)
+        fail_msg("heap too flat to fit a flank (%g bins, height %g m)", s1, H);
+    return atan(-(s1 * sxy - sx * sy) / (s1 * sxx - sx * sx)) * 180.0 / M_PI;
 }
 
 static double repose_deg(const gr_sim *sim)
@@ -116,6 +147,7 @@ static double repose_deg(const gr_sim *sim)
     }
     size_t nb = (size_t)(far / width) + 1;
     double *top = malloc(nb * sizeof *top);
+    assert_non_null(top);
     for (size_t b = 0; b < nb; b++)
         top[b] = -1;
     for (size_t i = 0; i < n; i++) {
@@ -123,29 +155,27 @@ static double repose_deg(const gr_sim *sim)
         top[b] = fmax(top[b], y[i] + r[i] - base);
         H = fmax(H, top[b]);
     }
-    double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (size_t b = 0; b < nb; b++)
-        if (top[b] >= 0.2 * H && top[b] <= 0.8 * H) {
-            double x = ((double)b + 0.5) * width;
-            s1++, sx += x, sy += top[b], sxx += x * x, sxy += x * top[b];
-        }
-    if (getenv("PILE_DEBUG"))
-        for (size_t b = 0; b < nb; b++)
-            print_message("bin %zu rho %.3f top %.4f\n", b, (b + 0.5) * width, top[b]);
+    double angle = flank_deg(top, nb, width, H);
     free(top);
-    if (s1 < 3)
-        fail_msg("heap too flat to fit a flank (%g bins, height %g m)", s1, H);
-    double slope = (s1 * sxy - sx * sy) / (s1 * sxx - sx * sx);
-    return atan(-slope) * 180.0 / M_PI;
+    return angle;
 }
 
-static double now(void)
+static double translational_ke(const gr_sim *sim)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
+    double e = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++) {
+        double v2 = 0;
+        for (int a = 0; a < gr_sim_dim(sim); a++) {
+            double v = gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i];
+            v2 += v * v;
+        }
+        e += 0.5 * m[i] * v2;
+    }
+    return e;
 }
 
+/* the step hook: when the translational energy per grain last went below the threshold */
 typedef struct settle_track {
     double threshold, since;   /* J per grain; start of the stretch below it (NaN: above) */
 } settle_track;
@@ -155,14 +185,21 @@ static void on_step(const gr_sim *sim, void *user)
     settle_track *st = user;
     if (gr_sim_steps(sim) % 20)
         return;
-    double ke = gr_sim_kinetic_energy(sim) / (double)gr_sim_count(sim);
+    double ke = translational_ke(sim) / (double)gr_sim_count(sim);
     if (ke >= st->threshold)
         st->since = NAN;
     else if (isnan(st->since))
         st->since = gr_sim_time(sim);
 }
 
-/* runs the pile; returns the angle of repose in degrees and asserts rest */
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* runs one heap, asserts that it came to rest, returns its angle of repose (deg) */
 static double run_pile(const pile_case *pc)
 {
     char text[4096];
@@ -173,66 +210,45 @@ static double run_pile(const pile_case *pc)
     gr_diag d = {0};
     settle_track st = {.since = NAN};
     gr_run_options opt = {.on_step = on_step, .user = &st};
-    if (gr_registry_open(NULL, &reg, &d) ||
-        gr_scenario_load("pile.cfg", text, NULL, 0, &sc, &d) ||
+    if (gr_registry_open(NULL, &reg, &d) || gr_scenario_load("pile.cfg", text, NULL, 0, &sc, &d) ||
         gr_sim_create(sc, reg, &opt, &sim, &d))
         fail_msg("pile scene: %s", d.msg);
     size_t n = gr_sim_count(sim);
-    double m = mean(gr_sim_field(sim, GR_FIELD_MASS, 0), n);
-    double dd = 2 * mean(gr_sim_field(sim, GR_FIELD_RADIUS, 0), n);
-    st.threshold = 1e-5 * m * G * dd;
+    double mgd = mean(gr_sim_field(sim, GR_FIELD_MASS, 0), n) * G * 2.0 *
+                 mean(gr_sim_field(sim, GR_FIELD_RADIUS, 0), n);
+    st.threshold = REST * mgd;
     double t0 = now();
     if (gr_sim_run(sim, &d))
-        fail_msg("run failed: %s", d.msg);
+        fail_msg("%dD model %s mu_r = %g: run failed: %s", pc->dim, pc->law, pc->mu_r, d.msg);
     double wall = now() - t0;
-    double ke = gr_sim_kinetic_energy(sim) / (double)n / (m * G * dd);
+    double ket = translational_ke(sim) / (double)n / mgd;
+    double ke = gr_sim_kinetic_energy(sim) / (double)n / mgd;
     double angle = repose_deg(sim);
-    if (getenv("PILE_DEBUG2")) {
-        size_t best = 0; double bk = 0;
-        for (size_t i = 0; i < n; i++) {
-            double v2 = 0;
-            for (int a = 0; a < pc->dim; a++) v2 += pow(gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i], 2);
-            if (v2 > bk) { bk = v2; best = i; }
-        }
-        size_t fast = 0;
-        for (size_t i = 0; i < n; i++) {
-            double v2 = 0;
-            for (int a = 0; a < pc->dim; a++) v2 += pow(gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i], 2);
-            fast += v2 > 1e-6;
-        }
-        double x0[3] = {gr_sim_field(sim, GR_FIELD_POSITION, 0)[best], gr_sim_field(sim, GR_FIELD_POSITION, 1)[best], pc->dim == 3 ? gr_sim_field(sim, GR_FIELD_POSITION, 2)[best] : 0};
-        double wmax = 0;
-        for (long k = 0; k < 1000; k++) { gr_sim_step(sim, 1, &d);
-          double v2 = 0; for (int a = 0; a < pc->dim; a++) v2 += pow(gr_sim_field(sim, GR_FIELD_VELOCITY, a)[best], 2);
-          wmax = fmax(wmax, sqrt(v2)); }
-        print_message("after 1000 more steps: moved %.3g %.3g %.3g, max |v| %.3g, w %.3g %.3g %.3g\n",
-            gr_sim_field(sim, GR_FIELD_POSITION, 0)[best] - x0[0], gr_sim_field(sim, GR_FIELD_POSITION, 1)[best] - x0[1],
-            pc->dim == 3 ? gr_sim_field(sim, GR_FIELD_POSITION, 2)[best] - x0[2] : 0, wmax,
-            pc->dim == 3 ? gr_sim_field(sim, GR_FIELD_OMEGA, 0)[best] : 0, pc->dim == 3 ? gr_sim_field(sim, GR_FIELD_OMEGA, 1)[best] : 0, gr_sim_field(sim, GR_FIELD_OMEGA, 2)[best]);
-        print_message("fastest grain %zu: |v| %.3g m/s at (%.4f, %.4f, %.4f), r %.4f; %zu grains above 1 mm/s\n", best, sqrt(bk),
-            gr_sim_field(sim, GR_FIELD_POSITION, 0)[best], gr_sim_field(sim, GR_FIELD_POSITION, 1)[best],
-            pc->dim == 3 ? gr_sim_field(sim, GR_FIELD_POSITION, 2)[best] : 0.0, gr_sim_field(sim, GR_FIELD_RADIUS, 0)[best], fast);
-    }
-    print_message("%dD model %s mu_r = %.2f: %zu grains, t = %.2f s (%ld steps, %.1f s wall), "
-                  "settled at %.2f s, KE per grain %.3g m g d, angle of repose %.1f deg\n", pc->dim, pc->law,
-                  pc->mu_r, n, gr_sim_time(sim), gr_sim_steps(sim), wall, st.since, ke, angle);
+    print_message("%dD model %s mu_r = %.2f: %zu grains, ran %.2f s (%ld steps, %.1f s wall), "
+                  "at rest from %.2f s, KE per grain %.2g m g d (translational %.2g), angle of "
+                  "repose %.1f deg\n", pc->dim, pc->law, pc->mu_r, n, gr_sim_time(sim),
+                  gr_sim_steps(sim), wall, st.since, ke, ket, angle);
     gr_sim_destroy(sim);
     gr_scenario_free(sc);
     gr_registry_close(reg);
+    if (!(ket < REST))
+        fail_msg("%dD model %s mu_r = %g: not at rest after %g s (translational KE per grain "
+                 "%g m g d, limit %g)", pc->dim, pc->law, pc->mu_r, DURATION, ket, REST);
     return angle;
 }
 
 static void piles(int dim, const char *law)
 {
-    if (getenv("PILE_ONLY") && atoi(getenv("PILE_ONLY")) != dim)
-        return;
     const double mu_r[3] = {0.05, 0.2, 0.5};
     double angle[3];
     for (int k = 0; k < 3; k++) {
         pile_case pc = {dim, law, mu_r[k]};
         angle[k] = run_pile(&pc);
     }
-    (void)angle;
+    for (int k = 0; k + 1 < 3; k++)
+        if (!(angle[k + 1] > angle[k]))
+            fail_msg("%dD model %s: angle of repose %.2f deg at mu_r = %g is not above %.2f deg "
+                     "at mu_r = %g", dim, law, angle[k + 1], mu_r[k + 1], angle[k], mu_r[k]);
 }
 
 static void pile_2d_a(void **state) { (void)state; piles(2, "a"); }

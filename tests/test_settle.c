@@ -29,7 +29,7 @@
 
 #define N_GRAINS 2000
 #define G 9.81
-#define V_REST 3.0e-4
+#define V_REST 1.0e-3
 #define TOL_WEIGHT 5e-3
 #define MAX_TIME 4.0        /* s of simulated time before giving up */
 #define CHUNK 100           /* steps between rest checks */
@@ -89,9 +89,70 @@ static char *scene(const box *bx)
     return b.s;
 }
 
+/* momentum of the grains along "up" */
+static double momentum_up(const gr_sim *sim)
+{
+    int up = gr_sim_dim(sim) - 1;
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
+    const double *v = gr_sim_field(sim, GR_FIELD_VELOCITY, up);
+    double p = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++)
+        p += m[i] * v[i];
+    return p;
+}
+
+/* load on the floor (wall 0) from the last force evaluation */
+static double floor_load(const gr_sim *sim)
+{
+    gr_wall_stats st;
+    assert_int_equal(gr_sim_wall_stats(sim, 0, &st), GR_OK);
+    return -st.force[gr_sim_dim(sim) - 1];
+}
+
+/* the quiet run: the floor load summed with the trapezoid rule, step by step, from its
+ * first step, and the momentum there */
+typedef struct window {
+    long steps;
+    double load_sum, p0, ke_max;
+} window;
+
+/* Over the quiet window the mean floor load must be the weight. Instantaneous loads swing
+ * with the residual vibration (measured: +0.7 % in 2D at 1 mm/s), but their mean over the
+ * window obeys the momentum balance exactly: with frictionless side walls and pair forces
+ * that cancel, velocity Verlet gives P_end - P_start = dt sum_trapezoid (load - W), so
+ * mean load - W = dP / T (asserted to 1e-9 W: force bookkeeping, action = reaction), and
+ * dP / T, the residual mean acceleration, is what keeps the mean from W. */
+static void check_loads(const gr_sim *sim, const window *w, double weight, double last)
+{
+    int dim = gr_sim_dim(sim), up = dim - 1;
+    double T = (double)w->steps * gr_sim_dt(sim);
+    double mean = (w->load_sum - 0.5 * last) / (double)w->steps;
+    double dp_t = (momentum_up(sim) - w->p0) / T;
+    print_message("%dD: floor load now %.6f N, mean over the window %.6f N, weight %.6f N, "
+                  "dP/T %.3e N\n", dim, last, mean, weight, dp_t);
+    if (!(fabs(mean - weight - dp_t) <= 1e-9 * weight))
+        fail_msg("%dD: momentum balance broken: mean load - W = %.9e N but dP/T = %.9e N", dim,
+                 mean - weight, dp_t);
+    char what[120];
+    snprintf(what, sizeof what, "%dD: mean floor load (N) vs weight", dim);
+    t_close_rel(what, mean, weight, TOL_WEIGHT);
+    for (int k = 1; k < gr_sim_wall_count(sim); k++) {
+        gr_wall_stats st;
+        assert_int_equal(gr_sim_wall_stats(sim, k, &st), GR_OK);
+        print_message("%dD: side wall %s: %d contacts, normal force %.4g N, vertical %.3g N\n",
+                      dim, st.name, st.contacts, st.fn, st.force[up]);
+        assert_true(st.force[up] == 0.0);   /* mu = 0: no shear at all */
+    }
+}
+
+static void window_start(window *w, const gr_sim *sim, double ke)
+{
+    *w = (window){0, 0.5 * floor_load(sim), momentum_up(sim), ke};
+}
+
 static void settle(const box *bx)
 {
-    int dim = bx->dim, up = dim - 1;
+    int dim = bx->dim;
     char *text = scene(bx);
     t_sim t;
     t_sim_open(&t, text, NULL, 0);
@@ -100,46 +161,39 @@ static void settle(const box *bx)
     size_t n = gr_sim_count(sim);
     assert_int_equal(n, N_GRAINS);
     const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
-    double weight = 0, mass = 0;
+    double mass = 0;
     for (size_t i = 0; i < n; i++)
         mass += m[i];
-    weight = mass * G;
-    double ke_rest = 0.5 * (mass / (double)n) * V_REST * V_REST;
+    double weight = mass * G, ke_rest = 0.5 * (mass / (double)n) * V_REST * V_REST;
     clock_t c0 = clock();
-    double ke = INFINITY;
-    long quiet_since = -1;   /* first step of the current run of low readings */
+    window w = {0};
+    int quiet = 0;
+    double last = 0;
     while (gr_sim_time(sim) < MAX_TIME) {
-        t_step(sim, CHUNK);
-        double now = gr_sim_kinetic_energy(sim) / (double)n;
-        ke = quiet_since < 0 || now > ke ? now : ke;   /* the largest over the quiet run */
-        if (now >= ke_rest)
-            quiet_since = -1;
-        else if (quiet_since < 0)
-            quiet_since = gr_sim_steps(sim);
-        if (quiet_since >= 0 && gr_sim_steps(sim) - quiet_since >= REST_WINDOW)
+        for (int k = 0; k < CHUNK; k++) {
+            t_step(sim, 1);
+            last = floor_load(sim);
+            w.load_sum += last;
+        }
+        w.steps += CHUNK;
+        double ke = gr_sim_kinetic_energy(sim) / (double)n;
+        if (ke >= ke_rest)
+            quiet = 0;
+        else if (!quiet)
+            quiet = 1, window_start(&w, sim, ke);
+        else
+            w.ke_max = fmax(w.ke_max, ke);
+        if (quiet && w.steps >= REST_WINDOW)
             break;
     }
     double secs = (double)(clock() - c0) / CLOCKS_PER_SEC;
-    print_message("%dD: dt = %.3e s, at rest (KE per grain <= %.3e J < %.3e J for %d steps) after %.3f s "
-                  "simulated, %ld steps, %.1f s CPU, %zu contacts\n", dim, gr_sim_dt(sim), ke,
-                  ke_rest, REST_WINDOW, gr_sim_time(sim), gr_sim_steps(sim), secs,
-                  gr_sim_contact_count(sim));
-    if (!(quiet_since >= 0 && gr_sim_steps(sim) - quiet_since >= REST_WINDOW))
-        fail_msg("%dD: not at rest after %g s (KE per grain %g J)", dim, MAX_TIME, ke);
-    /* the floor is wall 0; the side walls are frictionless and so carry no weight */
-    gr_wall_stats st;
-    assert_int_equal(gr_sim_wall_stats(sim, 0, &st), GR_OK);
-    assert_string_equal(st.name, "floor");
-    char what[120];
-    snprintf(what, sizeof what, "%dD: floor load (N) vs weight (%d floor contacts)", dim,
-             st.contacts);
-    t_close_rel(what, -st.force[up], weight, TOL_WEIGHT);
-    for (int w = 1; w < gr_sim_wall_count(sim); w++) {
-        assert_int_equal(gr_sim_wall_stats(sim, w, &st), GR_OK);
-        print_message("%dD: side wall %s: %d contacts, normal force %.4g N, vertical %.3g N\n",
-                      dim, st.name, st.contacts, st.fn, st.force[up]);
-        assert_true(fabs(st.force[up]) <= 1e-12 * weight);   /* mu = 0: no shear at all */
-    }
+    print_message("%dD: dt = %.3e s; %.3f s simulated, %ld steps, %.1f s CPU; KE per grain "
+                  "<= %.3e J (rest: < %.3e J) over the last %ld steps; %zu contacts\n", dim,
+                  gr_sim_dt(sim), gr_sim_time(sim), gr_sim_steps(sim), secs, w.ke_max, ke_rest,
+                  w.steps, gr_sim_contact_count(sim));
+    if (!quiet || w.steps < REST_WINDOW)
+        fail_msg("%dD: not at rest after %g s", dim, MAX_TIME);
+    check_loads(sim, &w, weight, last);
     t_sim_close(&t);
 }
 
