@@ -49,6 +49,15 @@ file(RELATIVE_PATH GR_LIB_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTAL
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(plugins)
+# Benchmarks (not tests, not in ctest): each bench/<name>/CMakeLists.txt adds its own targets
+option(GRANITE_BENCH "Build the benchmark drivers under bench/" ON)
+if(GRANITE_BENCH)
+  file(GLOB GR_BENCH_LISTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*/CMakeLists.txt)
+  foreach(list ${GR_BENCH_LISTS})
+    get_filename_component(dir ${list} DIRECTORY)
+    add_subdirectory(${dir})
+  endforeach()
+endif()
 include(cmake/package.cmake)   # graniteConfig.cmake, granite.pc: the plugin SDK
 if(GRANITE_TESTS)
   gr_require_lib(CMOCKA cmocka.h cmocka libcmocka-dev)

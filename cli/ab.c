@@ -21,7 +21,7 @@
 #define AB_MAX_WALLS 16
 #define AB_NAME_MAX 32
 #define KE_EVERY 10          /* steps between kinetic energy samples for the settle time */
-#define SETTLE_FRACTION 1e-4 /* default settle threshold, of m g d per particle */
+#define SETTLE_FRACTION 1e-5 /* default settle threshold, of m g d per particle */
 #define STD_GRAVITY 9.81
 
 typedef struct variant {
@@ -37,6 +37,7 @@ typedef struct ab_args {
     variant v[AB_MAX_VARIANTS];
     int nv;
     double settle_ke;                  /* J per particle; <= 0: the default */
+    int up;                            /* vertical axis for the angle of repose */
     int force, quiet;
 } ab_args;
 
@@ -57,7 +58,7 @@ static void ab_usage(FILE *f)
     fprintf(f,
             "usage: granite ab SCENARIO --a key=value [--a key=value]... --b key=value...\n"
             "                  [--c key=value]... [--variant NAME:key=value]... [--set k=v]...\n"
-            "                  [-o DIR] [--settle-ke J] [--force] [--quiet]\n"
+            "                  [-o DIR] [--settle-ke J] [--up x|y|z] [--force] [--quiet]\n"
             "\n"
             "Runs SCENARIO once per variant and writes a side-by-side table of observables to\n"
             "stdout, DIR/ab.md and DIR/ab.csv (default DIR: ab-out); each variant's own run\n"
@@ -70,14 +71,18 @@ static void ab_usage(FILE *f)
             "  --variant NAME:key=value  the same; --variant NAME alone adds a variant that\n"
             "                          runs the scenario as it is\n"
             "  --set key=value         applied to every variant (before its own overrides)\n"
-            "  --settle-ke J           settle threshold, kinetic energy per particle in J\n"
-            "                          (default 1e-4 m g d with the mean particle mass and\n"
-            "                          diameter, g = 9.81 m/s^2)\n"
+            "  --settle-ke J           settle threshold: translational kinetic energy per\n"
+            "                          particle in J (default 1e-5 m g d with the mean\n"
+            "                          particle mass and diameter, g = 9.81 m/s^2)\n"
+            "  --up x|y|z              vertical axis of the heap (default y: the 2D scene's\n"
+            "                          up, and the rough-floor's height axis in 3D)\n"
             "\n"
             "Observables: particles, simulated time, steps, wall-clock run time, final kinetic\n"
-            "energy, particle-particle contacts, settle time (the time from which the kinetic\n"
-            "energy per particle stays below the threshold to the end of the run; '-' if it\n"
-            "ends above), angle of repose (slope of the free surface of the heap: the top of\n"
+            "energy, particle-particle contacts, settle time (the time from which the\n"
+            "translational kinetic energy per particle stays below the threshold to the end\n"
+            "of the run, sampled every 10 steps; '-' if it ends above; translational, since\n"
+            "no law resists twisting and a grain may spin in place on a heap at rest), angle\n"
+            "of repose (slope of the free surface of the heap: the top of\n"
             "the highest particle in radial bins of one diameter about the median centre,\n"
             "fitted between 20%% and 80%% of the heap height; meaningful for a heap on a floor),\n"
             "and for each wall its contacts and final sums of normal and tangential force.\n"
@@ -148,7 +153,7 @@ static int parse_option(ab_args *a, int argc, char **argv, int *k)
     const char *s = argv[*k];
     const char *val = *k + 1 < argc ? argv[*k + 1] : NULL;
     int takes = !strcmp(s, "-o") || !strcmp(s, "--out") || !strcmp(s, "--set") ||
-                !strcmp(s, "--settle-ke") || !strcmp(s, "--variant") ||
+                !strcmp(s, "--settle-ke") || !strcmp(s, "--variant") || !strcmp(s, "--up") ||
                 (s[0] == '-' && s[1] == '-' && is_name(s + 2));
     if (!strcmp(s, "--force") || !strcmp(s, "--quiet") || !strcmp(s, "-q")) {
         *(s[2] == 'f' ? &a->force : &a->quiet) = 1;
@@ -176,6 +181,12 @@ static int parse_option(ab_args *a, int argc, char **argv, int *k)
             fprintf(stderr, "granite ab: --settle-ke needs a positive number (got '%s')\n", val);
             return EXIT_USAGE;
         }
+    } else if (!strcmp(s, "--up")) {
+        if (!val[0] || val[1] || val[0] < 'x' || val[0] > 'z') {
+            fprintf(stderr, "granite ab: --up takes x, y or z (got '%s')\n", val);
+            return EXIT_USAGE;
+        }
+        a->up = val[0] - 'x';
     } else if (!strcmp(s, "--variant")) {
         return add_variant_spec(a, val);
     } else {
@@ -211,17 +222,32 @@ static int parse_ab_args(int argc, char **argv, ab_args *a)
 
 /* ---- observables ----------------------------------------------------------------------- */
 
-/* kinetic energy history, sampled by the step hook */
+/* translational kinetic energy history, sampled by the step hook */
 typedef struct settle_track {
     double threshold;     /* J per particle */
     double since;         /* start of the current stretch below the threshold; NaN: above */
     long calls;
 } settle_track;
 
+static double translational_ke(const gr_sim *sim)
+{
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
+    double e = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++) {
+        double v2 = 0;
+        for (int a = 0; a < gr_sim_dim(sim); a++) {
+            double v = gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i];
+            v2 += v * v;
+        }
+        e += 0.5 * m[i] * v2;
+    }
+    return e;
+}
+
 static void track_sample(settle_track *st, const gr_sim *sim)
 {
     size_t n = gr_sim_count(sim);
-    double ke = n ? gr_sim_kinetic_energy(sim) / (double)n : 0.0;
+    double ke = n ? translational_ke(sim) / (double)n : 0.0;
     if (ke >= st->threshold)
         st->since = NAN;
     else if (isnan(st->since))
@@ -231,7 +257,7 @@ static void track_sample(settle_track *st, const gr_sim *sim)
 static void on_step(const gr_sim *sim, void *user)
 {
     settle_track *st = user;
-    if (st->calls++ % KE_EVERY == 0)
+    if (++st->calls % KE_EVERY == 0)
         track_sample(st, sim);
 }
 
@@ -257,37 +283,46 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double median(const double *x, size_t n, double *work)
-{
-    memcpy(work, x, n * sizeof *work);
-    qsort(work, n, sizeof *work, cmp_double);
-    return n % 2 ? work[n / 2] : 0.5 * (work[n / 2 - 1] + work[n / 2]);
-}
+/* The heap's geometry: the horizontal axes (all but `up`), the median centre, and per
+ * particle the horizontal distance from it. */
+typedef struct heap {
+    const gr_sim *sim;
+    int up, h[2], nh;
+    double c[2];
+} heap;
 
-/* top of the highest particle per radial bin about centre c (2D: |x - c|); returns the bins */
-static size_t surface_bins(const gr_sim *sim, const double *c, double width, double base,
-                           double *top, size_t nbins)
+static double heap_rho(const heap *hp, size_t i)
 {
-    int dim = gr_sim_dim(sim), up = dim - 1;
-    const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
-    const double *y = gr_sim_field(sim, GR_FIELD_POSITION, up);
-    for (size_t b = 0; b < nbins; b++)
-        top[b] = NAN;
-    for (size_t i = 0; i < gr_sim_count(sim); i++) {
-        double rho2 = 0;
-        for (int a = 0; a < up; a++) {
-            double dx = gr_sim_field(sim, GR_FIELD_POSITION, a)[i] - c[a];
-            rho2 += dx * dx;
-        }
-        size_t b = (size_t)(sqrt(rho2) / width);
-        double h = y[i] + r[i] - base;
-        if (b < nbins && !(h <= top[b]))
-            top[b] = h;
+    double rho2 = 0;
+    for (int k = 0; k < hp->nh; k++) {
+        double dx = gr_sim_field(hp->sim, GR_FIELD_POSITION, hp->h[k])[i] - hp->c[k];
+        rho2 += dx * dx;
     }
-    return nbins;
+    return sqrt(rho2);
 }
 
-/* slope of the heap's flank: least squares over the bins between 20% and 80% of its height */
+static int heap_init(heap *hp, const gr_sim *sim, int up)
+{
+    size_t n = gr_sim_count(sim);
+    hp->sim = sim;
+    hp->up = up;
+    hp->nh = 0;
+    for (int a = 0; a < gr_sim_dim(sim); a++)
+        if (a != up)
+            hp->h[hp->nh++] = a;
+    double *w = malloc(n * sizeof *w);
+    if (!w)
+        return -1;
+    for (int k = 0; k < hp->nh; k++) {
+        memcpy(w, gr_sim_field(sim, GR_FIELD_POSITION, hp->h[k]), n * sizeof *w);
+        qsort(w, n, sizeof *w, cmp_double);
+        hp->c[k] = n % 2 ? w[n / 2] : 0.5 * (w[n / 2 - 1] + w[n / 2]);
+    }
+    free(w);
+    return 0;
+}
+
+/* slope of the flank: least squares over the bins between 20% and 80% of the height */
 static double flank_angle(const double *top, size_t nbins, double width)
 {
     double H = 0;
@@ -298,7 +333,7 @@ static double flank_angle(const double *top, size_t nbins, double width)
     for (size_t b = 0; b < nbins; b++) {
         if (!(top[b] >= 0.2 * H && top[b] <= 0.8 * H))
             continue;
-        double x = (b + 0.5) * width;
+        double x = ((double)b + 0.5) * width;
         s1 += 1;
         sx += x;
         sy += top[b];
@@ -312,44 +347,38 @@ static double flank_angle(const double *top, size_t nbins, double width)
     return slope < 0 ? atan(-slope) * 180.0 / M_PI : 0.0;
 }
 
-/* angle of repose in degrees, NaN when there is no heap to measure */
-static double repose_angle(const gr_sim *sim)
+/* Angle of repose in degrees (NaN when there is no heap to measure): the top of the highest
+ * particle in radial bins one mean diameter wide about the median centre, from the lowest
+ * particle's bottom, and the flank fitted through them. */
+static double repose_angle(const gr_sim *sim, int up)
 {
     size_t n = gr_sim_count(sim);
-    int dim = gr_sim_dim(sim), up = dim - 1;
-    if (n < 10)
+    heap hp;
+    if (n < 10 || up >= gr_sim_dim(sim) || heap_init(&hp, sim, up))
         return NAN;
     const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
     const double *y = gr_sim_field(sim, GR_FIELD_POSITION, up);
-    double *work = malloc(n * sizeof *work), c[2] = {0}, base = INFINITY, rmax = 0;
-    if (!work)
-        return NAN;
-    for (int a = 0; a < up; a++)
-        c[a] = median(gr_sim_field(sim, GR_FIELD_POSITION, a), n, work);
+    double base = INFINITY, far = 0, width = 2.0 * mean_of(r, n);
     for (size_t i = 0; i < n; i++) {
         base = fmin(base, y[i] - r[i]);
-        double rho2 = 0;
-        for (int a = 0; a < up; a++) {
-            double dx = gr_sim_field(sim, GR_FIELD_POSITION, a)[i] - c[a];
-            rho2 += dx * dx;
-        }
-        rmax = fmax(rmax, sqrt(rho2));
+        far = fmax(far, heap_rho(&hp, i));
     }
-    double width = 2.0 * mean_of(r, n);
-    size_t nbins = (size_t)(rmax / width) + 1;
-    double *top = realloc(work, nbins * sizeof *top);
-    double angle = NAN;
-    if (top) {
-        surface_bins(sim, c, width, base, top, nbins);
-        angle = flank_angle(top, nbins, width);
-        free(top);
-    } else {
-        free(work);
+    size_t nbins = (size_t)(far / width) + 1;
+    double *top = malloc(nbins * sizeof *top);
+    if (!top)
+        return NAN;
+    for (size_t b = 0; b < nbins; b++)
+        top[b] = -1.0;
+    for (size_t i = 0; i < n; i++) {
+        size_t b = (size_t)(heap_rho(&hp, i) / width);
+        top[b] = fmax(top[b], y[i] + r[i] - base);
     }
+    double angle = flank_angle(top, nbins, width);
+    free(top);
     return angle;
 }
 
-static void collect(const gr_sim *sim, const settle_track *st, ab_obs *o)
+static void collect(const gr_sim *sim, const settle_track *st, int up, ab_obs *o)
 {
     o->n = (double)gr_sim_count(sim);
     o->time = gr_sim_time(sim);
@@ -358,7 +387,7 @@ static void collect(const gr_sim *sim, const settle_track *st, ab_obs *o)
     o->contacts = (double)gr_sim_contact_count(sim);
     o->settle = st->since;
     o->threshold = st->threshold;
-    o->repose = repose_angle(sim);
+    o->repose = repose_angle(sim, up);
     o->nwalls = gr_sim_wall_count(sim);
     if (o->nwalls > AB_MAX_WALLS)
         o->nwalls = AB_MAX_WALLS;
@@ -390,6 +419,8 @@ static int fail_into(ab_obs *o, const gr_diag *d)
 
 static int run_variant(const ab_args *a, const variant *v, gr_registry *reg, ab_obs *o)
 {
+    o->n = o->time = o->steps = o->wall_s = o->ke = o->contacts = NAN;
+    o->settle = o->repose = o->threshold = NAN;
     const char *sets[2 * AB_MAX_SETS];
     int n = 0;
     for (int k = 0; k < a->ncommon; k++)
@@ -415,9 +446,14 @@ static int run_variant(const ab_args *a, const variant *v, gr_registry *reg, ab_
     int rc = gr_sim_run(sim, &d);
     o->wall_s = now() - t0;
     track_sample(&st, sim);
-    collect(sim, &st, o);
-    if (rc)
+    if (rc) {   /* the state of a failed run is not an observable: time and size only */
         fail_into(o, &d);
+        o->n = (double)gr_sim_count(sim);
+        o->time = gr_sim_time(sim);
+        o->steps = (double)gr_sim_steps(sim);
+    } else {
+        collect(sim, &st, a->up, o);
+    }
     gr_sim_destroy(sim);
     gr_scenario_free(sc);
     return o->rc;
@@ -439,7 +475,7 @@ static void set_row(row *r, const char *label, const char *unit, const ab_obs *o
     snprintf(r->label, sizeof r->label, "%s", label);
     r->unit = unit;
     for (int k = 0; k < nv; k++)
-        r->val[k] = o[k].rc && o[k].n == 0 ? NAN : *(const double *)((const char *)&o[k] + offset);
+        r->val[k] = *(const double *)((const char *)&o[k] + offset);
 }
 
 /* the value of wall `name` in each variant (walls are matched by name) */
@@ -466,7 +502,7 @@ static int build_rows(const ab_obs *o, int nv, row *rows)
     set_row(&rows[n++], "wall-clock run time", "s", o, nv, offsetof(ab_obs, wall_s));
     set_row(&rows[n++], "final kinetic energy", "J", o, nv, offsetof(ab_obs, ke));
     set_row(&rows[n++], "particle contacts", "1", o, nv, offsetof(ab_obs, contacts));
-    set_row(&rows[n++], "settle threshold (KE per particle)", "J", o, nv,
+    set_row(&rows[n++], "settle threshold (translational KE per particle)", "J", o, nv,
             offsetof(ab_obs, threshold));
     set_row(&rows[n++], "settle time", "s", o, nv, offsetof(ab_obs, settle));
     set_row(&rows[n++], "angle of repose", "deg", o, nv, offsetof(ab_obs, repose));
@@ -558,7 +594,7 @@ static void write_csv(FILE *f, const ab_args *a, const row *rows, int nrows)
     fprintf(f, "\n");
     for (int r = 0; r < nrows; r++) {
         const double *v = rows[r].val;
-        fprintf(f, "%s,%s", rows[r].label, rows[r].unit);
+        fprintf(f, "\"%s\",%s", rows[r].label, rows[r].unit);   /* a wall name may hold a comma */
         for (int k = 0; k < a->nv; k++)
             csv_num(f, v[k]);
         for (int k = 1; k < a->nv; k++)
@@ -624,6 +660,7 @@ int cmd_ab(int argc, char **argv)
     memset(&a, 0, sizeof a);
     memset(o, 0, sizeof o);
     a.out_dir = "ab-out";
+    a.up = 1;
     int rc = parse_ab_args(argc, argv, &a);
     if (rc)
         return rc;

@@ -13,7 +13,8 @@ enum {
     EXIT_IO = 5,         /* a file could not be read or written */
     EXIT_NUMERIC = 6,    /* numerical failure, or a time step refused as unstable */
     EXIT_NOMEM = 7,
-    EXIT_INTERRUPTED = 130
+    EXIT_INTERRUPTED = 130,   /* SIGINT: a checkpoint was saved, granite run --resume DIR */
+    EXIT_TERMINATED = 143     /* SIGTERM: likewise */
 };
 
 extern const char gr_default_scenario[];

@@ -1,9 +1,13 @@
 /* The subcommands run, check and plugins. */
 #include "cli.h"
 
+#include <errno.h>
+#include <limits.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define MAX_SETS 256
@@ -33,6 +37,7 @@ typedef struct run_args {
     const char *sets[MAX_SETS];
     int nsets;
     const char *out_dir;
+    const char *resume;     /* --resume DIR */
     int force, quiet, threads;
 } run_args;
 
@@ -68,6 +73,8 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
                 fprintf(stderr, "granite %s: --threads needs a positive number\n", cmd);
                 return EXIT_USAGE;
             }
+        } else if (!strcmp(s, "--resume") && k + 1 < argc && !strcmp(cmd, "run")) {
+            a->resume = argv[++k];
         } else if (!strcmp(s, "--force")) {
             a->force = 1;
         } else if (!strcmp(s, "--quiet") || !strcmp(s, "-q")) {
@@ -118,11 +125,153 @@ static void close_sim(gr_registry *reg, gr_scenario *sc, gr_sim *sim)
     gr_registry_close(reg);
 }
 
+/* ---- checkpoints: DIR/run.args keeps what --resume DIR needs to rebuild the scene ----- */
+
+#define RUN_ARGS "run.args"
+
+static int mkdir_p(const char *dir)
+{
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", dir);
+    for (char *p = buf + 1; *p; p++)
+        if (*p == '/') {
+            *p = 0;
+            mkdir(buf, 0777);
+            *p = '/';
+        }
+    return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
+}
+
+/* one "key value" line each: scenario (absolute path, "-" for the embedded default), set,
+ * threads, force */
+static int save_run_args(const run_args *a)
+{
+    char path[4096], abs[PATH_MAX];
+    snprintf(path, sizeof path, "%s/" RUN_ARGS, a->out_dir);
+    FILE *f = mkdir_p(a->out_dir) ? NULL : fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "granite: error: cannot write %s: %s\n", path, strerror(errno));
+        return EXIT_IO;
+    }
+    fprintf(f, "# what granite run --resume %s rebuilds the scene from\n", a->out_dir);
+    fprintf(f, "scenario %s\n", !a->scenario ? "-" : realpath(a->scenario, abs) ? abs
+                                                 : a->scenario);
+    for (int k = 0; k < a->nsets; k++)
+        fprintf(f, "set %s\n", a->sets[k]);
+    if (a->threads)
+        fprintf(f, "threads %d\n", a->threads);
+    if (a->force)
+        fprintf(f, "force 1\n");
+    return fclose(f) ? EXIT_IO : EXIT_OK;
+}
+
+/* fills a from DIR/run.args; the strings live in *keep (free it after the run) */
+static int load_run_args(run_args *a, char **keep)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/" RUN_ARGS, a->resume);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "granite run: cannot resume from %s: %s: %s (not an output folder of "
+                "granite run?)\n", a->resume, path, strerror(errno));
+        return EXIT_IO;
+    }
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *text = n >= 0 ? calloc((size_t)n + 1, 1) : NULL;
+    if (!text || fread(text, 1, (size_t)n, f) != (size_t)n) {
+        fclose(f);
+        free(text);
+        fprintf(stderr, "granite run: cannot read %s\n", path);
+        return EXIT_IO;
+    }
+    fclose(f);
+    *keep = text;
+    int cli_threads = a->threads, have_scenario = 0;
+    for (char *save = NULL, *line = strtok_r(text, "\n", &save); line;
+         line = strtok_r(NULL, "\n", &save)) {
+        if (line[0] == '#' || !line[0])
+            continue;
+        char *val = strchr(line, ' ');
+        if (!val) {
+            fprintf(stderr, "granite run: %s: bad line '%s'\n", path, line);
+            return EXIT_INPUT;
+        }
+        *val++ = 0;
+        if (!strcmp(line, "scenario")) {
+            a->scenario = strcmp(val, "-") ? val : NULL;
+            have_scenario = 1;
+        } else if (!strcmp(line, "set") && a->nsets < MAX_SETS) {
+            a->sets[a->nsets++] = val;
+        } else if (!strcmp(line, "threads")) {
+            a->threads = cli_threads ? cli_threads : atoi(val);
+        } else if (!strcmp(line, "force")) {
+            a->force = 1;
+        } else {
+            fprintf(stderr, "granite run: %s: unknown key '%s'\n", path, line);
+            return EXIT_INPUT;
+        }
+    }
+    if (!have_scenario) {
+        fprintf(stderr, "granite run: %s names no scenario\n", path);
+        return EXIT_INPUT;
+    }
+    return EXIT_OK;
+}
+
+/* SIGINT/SIGTERM: the run finishes its step, saves a checkpoint and stops (exit 130/143);
+ * a second signal stops at once */
+static volatile sig_atomic_t stop_signal;
+
+static void on_signal(int sig)
+{
+    if (stop_signal) {
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
+    stop_signal = sig;
+}
+
+static void catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+static int run_sim(gr_sim *sim, const run_args *a)
+{
+    gr_diag d = {0};
+    if (a->resume) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/checkpoint.ckpt", a->resume);
+        if (gr_sim_resume(sim, path, &d))
+            return cli_fail(&d);
+    }
+    if (!a->quiet)
+        fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n", gr_sim_count(sim),
+                gr_sim_dt(sim), a->out_dir);
+    if (gr_sim_run(sim, &d)) {
+        int rc = cli_fail(&d);
+        return rc == EXIT_INTERRUPTED && stop_signal == SIGTERM ? EXIT_TERMINATED : rc;
+    }
+    if (!a->quiet)
+        fprintf(stderr, "granite: done: t = %g s, %ld steps, results in %s/\n",
+                gr_sim_time(sim), gr_sim_steps(sim), a->out_dir);
+    return EXIT_OK;
+}
+
 int cmd_run(int argc, char **argv)
 {
     if (wants_help(argc, argv)) {
         printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--preset fast|paper]"
-               "\n                   [--threads N] [--force] [--quiet]\n\n"
+               "\n                   [--threads N] [--force] [--quiet]\n"
+               "       granite run --resume DIR [--threads N] [--quiet]\n\n"
                "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
                "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
                "forces and stresses), particles_*.vtu and particles.pvd (ParaView).\n"
@@ -134,30 +283,48 @@ int cmd_run(int argc, char **argv)
                "count). A stage with cache = true reuses its settled state from\n"
                "GRANITE_CACHE_DIR (default ~/.cache/granite) while the scene is unchanged;\n"
                "GRANITE_NO_CACHE=1 recomputes. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
-               "otherwise, none with --quiet.\n");
+               "otherwise, none with --quiet.\n\n"
+               "Checkpoints: DIR/checkpoint.ckpt is rewritten (atomically) every\n"
+               "output.checkpoint_every seconds of simulated time (default a tenth of each\n"
+               "stage; 0: only at the end and on a signal). SIGINT (Ctrl-C) or SIGTERM finish\n"
+               "the step, save a checkpoint and exit with 130 or 143. --resume DIR continues\n"
+               "from DIR/checkpoint.ckpt with the scenario and --set values saved in\n"
+               "DIR/run.args, appending to walls.csv and continuing the frame numbering; with\n"
+               "the same thread count the result is bit-identical to an uninterrupted run.\n"
+               "A numerical guard that stops the run (exit 6) keeps the last good checkpoint.\n");
         return EXIT_OK;
     }
     run_args a = {.out_dir = "out"};
     int rc = parse_run_args(argc, argv, &a, "run");
     if (rc)
         return rc;
+    char *keep = NULL;
+    if (a.resume) {
+        if (a.scenario || a.nsets || a.force) {
+            fprintf(stderr, "granite run: --resume DIR takes the scenario, --set and --force "
+                    "of the run it continues from DIR/" RUN_ARGS "; give none of them\n");
+            return EXIT_USAGE;
+        }
+        a.out_dir = a.resume;
+        if ((rc = load_run_args(&a, &keep))) {
+            free(keep);
+            return rc;
+        }
+    }
     gr_run_options opt = {.out_dir = a.out_dir, .force = a.force, .threads = a.threads,
-                          .progress = a.quiet ? 0 : isatty(2) ? 2 : 1};
+                          .progress = a.quiet ? 0 : isatty(2) ? 2 : 1, .stop = &stop_signal};
     gr_registry *reg = NULL;
     gr_scenario *sc = NULL;
     gr_sim *sim = NULL;
     rc = open_sim(&a, &opt, &reg, &sc, &sim);
+    if (!rc && !a.resume)
+        rc = save_run_args(&a);
     if (!rc) {
-        gr_diag d = {0};
-        if (!a.quiet)
-            fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n",
-                    gr_sim_count(sim), gr_sim_dt(sim), a.out_dir);
-        rc = gr_sim_run(sim, &d) ? cli_fail(&d) : EXIT_OK;
-        if (!rc && !a.quiet)
-            fprintf(stderr, "granite: done: t = %g s, %ld steps, results in %s/\n",
-                    gr_sim_time(sim), gr_sim_steps(sim), a.out_dir);
+        catch_signals();
+        rc = run_sim(sim, &a);
     }
     close_sim(reg, sc, sim);
+    free(keep);
     return rc;
 }
 

@@ -12,6 +12,8 @@ static void usage(FILE *f)
             "commands:\n"
             "  run [SCENARIO] [--set key=value]... [-o DIR]   run a scenario (default: the\n"
             "                                                 embedded belt-vortex scene)\n"
+            "  run --resume DIR                               continue a stopped run from\n"
+            "                                                 DIR/checkpoint.ckpt\n"
             "  check SCENARIO [--set key=value]...            validate and print the plugin\n"
             "                                                 chain, fields and passes\n"
             "  compare DIR_A DIR_B                            compare two runs' stresses\n"
@@ -25,7 +27,9 @@ static void usage(FILE *f)
             "\n"
             "exit codes: 0 success, 2 usage error, 3 invalid input (scenario, particle file,\n"
             "parameter), 4 plugin error, 5 I/O error, 6 numerical failure or refused time\n"
-            "step, 7 out of memory, 130 interrupted.\n");
+            "step (a numerical guard: NaN, overlap, runaway speed or energy), 7 out of\n"
+            "memory, 130 interrupted by SIGINT, 143 by SIGTERM (both after saving\n"
+            "DIR/checkpoint.ckpt: continue with granite run --resume DIR).\n");
 }
 
 int main(int argc, char **argv)

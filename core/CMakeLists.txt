@@ -1,11 +1,11 @@
 add_library(granite SHARED
   diag.c loader.c scenario.c params.c particles.c neighbor.c contacts.c walls.c setup.c
-  generate.c sim.c output.c checkpoint.c cache.c figures.c report.c threads.c)
+  generate.c sim.c output.c checkpoint.c cache.c figures.c report.c threads.c guards.c)
 target_include_directories(granite PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${LTDL_INCLUDE} ${GSL_INCLUDE} ${CONFIG_INCLUDE} ${CAIRO_INCLUDE})
-find_package(OpenMP REQUIRED)
-target_link_libraries(granite PUBLIC ${CONFIG_LIB} OpenMP::OpenMP_C PRIVATE ${LTDL_LIB} ${CAIRO_LIB} ${GSL_LIB} ${GSLCBLAS_LIB} ${MATH_LIB})
+find_package(Threads REQUIRED)
+target_link_libraries(granite PUBLIC ${CONFIG_LIB} PRIVATE Threads::Threads ${LTDL_LIB} ${CAIRO_LIB} ${GSL_LIB} ${GSLCBLAS_LIB} ${MATH_LIB})
 target_compile_definitions(granite PRIVATE
   GR_PLUGIN_BUILD_DIR="${GR_PLUGIN_BUILD_DIR}"
   GR_PLUGIN_INSTALL_DIR="${GR_PLUGIN_INSTALL_DIR}"

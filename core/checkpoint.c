@@ -5,13 +5,14 @@
  * file is refused, never half-loaded. The settled-packing cache uses the same format.
  *
  * Layout (native byte order, documented in docs/stability.md): magic "GRANCKP1", header,
- * per-particle arrays, touching pairs (id_i, id_j, history), walls (keys, history), and a
- * 64-bit FNV-1a checksum of all preceding bytes. */
+ * per-particle arrays, touching pairs (id_i, id_j, history), walls (keys, history), the
+ * output frame times, and a 64-bit FNV-1a checksum of all preceding bytes. */
 #include "internal.h"
 
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -63,12 +64,22 @@ static uint64_t fnv1a(const unsigned char *p, size_t n)
     return h;
 }
 
+#define VERSION 3
+
 typedef struct header {
     uint32_t version, dim, rot, nwalls;
     uint64_t n, pair_state, npairs;
     double time, dt, next_out, stage_t0;
     int64_t step;
     int32_t stage, frame;
+    /* version 3: where the output stood, for granite run --resume */
+    double last_out;
+    uint32_t wrote_out;
+    uint32_t begun;        /* the stage's start (wall overrides, first output) has run */
+    uint32_t nthreads;     /* the run's worker count: a resume with another is not identical */
+    uint32_t pad;
+    uint64_t csv_bytes;    /* length of walls.csv when the state was saved */
+    uint64_t builds;       /* neighbour builds so far: what schedules the spatial sort */
 } header;
 
 /* the per-particle double arrays, in file order */
@@ -153,12 +164,15 @@ int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
     gr_particles *p = (gr_particles *)&sim->p;
     buf b = {0};
     put(&b, MAGIC, 8);
-    header h = {.version = 2, .dim = (uint32_t)sim->dim, .rot = p->rot,
+    long csv = sim->wall_csv ? ftell(sim->wall_csv) : 0;
+    header h = {.version = VERSION, .dim = (uint32_t)sim->dim, .rot = p->rot,
                 .nwalls = (uint32_t)sim->nwalls, .n = p->n,
                 .pair_state = sim->chain.state_size, .npairs = touching(&sim->nb),
                 .time = sim->time, .dt = sim->dt, .next_out = sim->next_out,
                 .stage_t0 = sim->stage_t0, .step = sim->step, .stage = sim->stage,
-                .frame = sim->frame};
+                .frame = sim->frame_time ? sim->frame : 0, .last_out = sim->last_out, .wrote_out = sim->wrote_out,
+                .begun = sim->begun == sim->stage + 1, .nthreads = (uint32_t)sim->nthreads,
+                .csv_bytes = csv > 0 ? (uint64_t)csv : 0, .builds = sim->nb.builds};
     put(&b, &h, sizeof h);
     double **arr[32];
     int na = particle_arrays(p, arr);
@@ -172,10 +186,14 @@ int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
         const gr_wall *wl = &sim->walls[w];
         uint64_t hdr[2] = {wl->chain.state_size, wl->nkeys};
         put(&b, hdr, sizeof hdr);
-        put(&b, &wl->stats, sizeof wl->stats);   /* measured totals, escape counts */
+        gr_wall_stats st = wl->stats;   /* measured totals, escape counts */
+        st.name = NULL;                 /* a pointer: the same state gives the same bytes */
+        put(&b, &st, sizeof st);
         put(&b, wl->keys, wl->nkeys * sizeof(uint64_t));
         put(&b, wl->hist, wl->nkeys * wl->chain.state_size);
     }
+    if (h.frame > 0)   /* the times the .pvd lists, so a resumed run rewrites it whole */
+        put(&b, sim->frame_time, (size_t)h.frame * sizeof(double));
     uint64_t sum = b.bad ? 0 : fnv1a(b.p, b.n);
     put(&b, &sum, sizeof sum);
     int rc = b.bad ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory writing checkpoint %s", path)
@@ -191,13 +209,14 @@ static int refuse(gr_diag *d, const char *path, const char *what)
 
 static int check_header(const gr_sim *sim, const header *h, const char *path, gr_diag *d)
 {
-    if (h->version != 2)
-        return refuse(d, path, "unknown format version");
+    if (h->version != VERSION)
+        return refuse(d, path, "unknown format version (written by another granite version)");
     if (h->dim != (uint32_t)sim->dim || h->rot != (uint32_t)sim->p.rot ||
         h->nwalls != (uint32_t)sim->nwalls || h->pair_state != sim->chain.state_size)
         return refuse(d, path, "written by a different scene (dimension, walls or contact "
                       "laws differ)");
-    if (h->n > (1ull << 31) || h->stage < 0 || h->stage > sim->nstages || h->frame < 0)
+    if (h->n > (1ull << 31) || h->stage < 0 || h->stage > sim->nstages || h->frame < 0 ||
+        h->step < 0 || !isfinite(h->time) || !(h->dt > 0) || h->begun > 1 || h->wrote_out > 1)
         return refuse(d, path, "header values out of range");
     return GR_OK;
 }
@@ -234,16 +253,80 @@ typedef struct image {
     unsigned char *whist[64];
     uint64_t wn[64];
     gr_wall_stats wstats[64];
+    double *ftime;          /* h.frame output times */
 } image;
 
 static void image_free(image *im)
 {
     gr_particles_free(&im->p);
     free(im->pairs);
+    free(im->ftime);
     for (int w = 0; w < 64; w++) {
         free(im->wkeys[w]);
         free(im->whist[w]);
     }
+}
+
+/* |x| beyond this is no scene granite runs, and would overflow the neighbour grid */
+#define MAX_COORD 1e12
+
+static int check_particles(const gr_sim *sim, const gr_particles *p, const char *path,
+                           gr_diag *d)
+{
+    double **arr[32];
+    int na = particle_arrays((gr_particles *)p, arr);
+    for (int k = 0; k < na; k++)
+        for (size_t i = 0; i < p->n; i++)
+            if (!isfinite((*arr[k])[i]))
+                return refuse(d, path, "a particle value is not finite");
+    double rmax = 0, lo[3], hi[3];
+    for (int a = 0; a < p->dim; a++) {
+        lo[a] = INFINITY;
+        hi[a] = -INFINITY;
+    }
+    for (size_t i = 0; i < p->n; i++) {
+        if (p->mat[i] < 0 || p->mat[i] >= sim->nmats || !(p->r[i] > 0) || p->r[i] > 1e6 ||
+            !(p->m[i] > 0) || !(p->inv_m[i] > 0) || (p->rot && !(p->inv_i[i] > 0)))
+            return refuse(d, path, "particle material, radius or mass out of range");
+        if (p->id[i] < 0 || p->layer[i] < 0 || p->layer[i] > 1000000)
+            return refuse(d, path, "particle id or layer out of range");
+        rmax = fmax(rmax, p->r[i]);
+        for (int a = 0; a < p->dim; a++) {
+            if (fabs(p->x[a][i]) > MAX_COORD || fabs(p->x0[a][i]) > MAX_COORD)
+                return refuse(d, path, "a particle position is out of range");
+            lo[a] = fmin(lo[a], fmin(p->x[a][i], p->x0[a][i]));
+            hi[a] = fmax(hi[a], fmax(p->x[a][i], p->x0[a][i]));
+        }
+    }
+    /* the neighbour grid has (extent / cell) cells per axis: keep that a sane number */
+    for (int a = 0; a < p->dim && p->n; a++)
+        if ((hi[a] - lo[a]) / (2 * rmax) > 1e12)
+            return refuse(d, path, "particles spread over too many particle sizes");
+    return GR_OK;
+}
+
+static int check_walls(const gr_sim *sim, const image *im, const char *path, gr_diag *d)
+{
+    for (int w = 0; w < sim->nwalls; w++)
+        for (uint64_t k = 1; k < im->wn[w]; k++)   /* looked up by binary search */
+            if (im->wkeys[w][k - 1] >= im->wkeys[w][k])
+                return refuse(d, path, "wall contact keys are not sorted");
+    for (int32_t k = 0; k < im->h.frame; k++)
+        if (!isfinite(im->ftime[k]))
+            return refuse(d, path, "an output frame time is not finite");
+    return GR_OK;
+}
+
+/* the state must be one this scene can run: every value finite and in range */
+static int validate(const gr_sim *sim, const image *im, const char *path, gr_diag *d)
+{
+    const header *h = &im->h;
+    if (isnan(h->next_out) || !isfinite(h->stage_t0) || !isfinite(h->last_out))
+        return refuse(d, path, "header clock values are not finite");
+    if (h->dt != sim->dt)
+        return refuse(d, path, "written with another time step (the scenario changed)");
+    int rc = check_particles(sim, &im->p, path, d);
+    return rc ? rc : check_walls(sim, im, path, d);
 }
 
 static int parse(const gr_sim *sim, buf *b, image *im, const char *path, gr_diag *d)
@@ -253,8 +336,15 @@ static int parse(const gr_sim *sim, buf *b, image *im, const char *path, gr_diag
     int rc = check_header(sim, &im->h, path, d);
     if (rc)
         return rc;
-    if (im->h.nwalls > 64 || gr_particles_init(&im->p, sim->dim, sim->p.rot, im->h.n + 1))
-        return refuse(d, path, "too many walls or out of memory");
+    /* every particle takes at least this many bytes: a count the file cannot hold is
+     * refused before anything is allocated for it */
+    size_t per = (4 * (size_t)sim->dim + 3 + (sim->p.rot ? (sim->dim == 2 ? 3 : 7) : 0)) *
+                 sizeof(double) + 3 * sizeof(int32_t);
+    if (im->h.nwalls > 64 || im->h.n > (b->n - b->at) / per)
+        return refuse(d, path, "particle count does not fit the file");
+    if (gr_particles_init(&im->p, sim->dim, sim->p.rot, im->h.n + 1))
+        return gr_diag_set(d, GR_ERR_NOMEM, "%s: out of memory for %llu particles", path,
+                           (unsigned long long)im->h.n);
     im->p.n = im->h.n;
     double **arr[32];
     int na = particle_arrays(&im->p, arr);
@@ -281,115 +371,177 @@ static int parse(const gr_sim *sim, buf *b, image *im, const char *path, gr_diag
         get(b, im->wkeys[w], hdr[1] * 8);
         get(b, im->whist[w], hdr[1] * S);
     }
+    if (b->bad || (uint64_t)im->h.frame > (b->n - b->at) / sizeof(double))
+        return refuse(d, path, "truncated wall or frame data");
+    im->ftime = malloc((size_t)im->h.frame * sizeof(double) + 1);
+    get(b, im->ftime, (size_t)im->h.frame * sizeof(double));
     if (b->bad || b->at != b->n)
         return refuse(d, path, "length does not match its contents");
-    for (size_t i = 0; i < im->p.n; i++)
-        if (im->p.mat[i] < 0 || im->p.mat[i] >= sim->nmats || !(im->p.r[i] > 0))
-            return refuse(d, path, "particle material or radius out of range");
-    return GR_OK;
+    return validate(sim, im, path, d);
 }
 
 /* The neighbour list is rebuilt from the reference positions it was built from, so it is
  * the same list, in the same order, as in the run that wrote the checkpoint: that keeps a
- * resumed run bit-identical to an uninterrupted one. */
-static int rebuild_neighbours(gr_sim *sim, gr_diag *d)
+ * resumed run bit-identical to an uninterrupted one. It is built for the image, before the
+ * simulation is touched, so a pair that does not fit refuses the file as a whole. */
+static int image_neighbours(const gr_sim *sim, image *im, gr_neigh *nb, gr_diag *d)
 {
-    gr_particles *p = &sim->p;
+    gr_particles *p = &im->p;
     double *keep[3] = {0};
+    int rc = GR_OK;
     for (int a = 0; a < sim->dim; a++) {
         keep[a] = p->x[a];
         p->x[a] = p->x0[a];
         p->x0[a] = malloc((p->cap ? p->cap : 1) * sizeof(double));
         if (!p->x0[a])
-            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+            rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     }
-    gr_neigh_free(&sim->nb);
-    sim->nb.skin = sim->skin;
-    int rc = gr_neigh_build(&sim->nb, p, sim->chain.state_size, d);
+    nb->skin = sim->skin;
+    if (!rc)
+        rc = gr_neigh_build(nb, p, sim->chain.state_size, d);
     for (int a = 0; a < sim->dim; a++) {   /* x0 now equals the saved x0; x back */
-        free(p->x[a]);
+        if (!p->x0[a]) {
+            p->x0[a] = p->x[a];
+        } else {
+            free(p->x[a]);
+        }
         p->x[a] = keep[a];
     }
     return rc;
 }
 
-static int restore_pairs(gr_sim *sim, const image *im, const char *path, gr_diag *d)
+typedef struct id_slot {
+    int32_t id, index;
+} id_slot;
+
+static int by_id(const void *a, const void *b)
 {
-    gr_particles *p = &sim->p;
-    gr_neigh *nb = &sim->nb;
+    int32_t x = ((const id_slot *)a)->id, y = ((const id_slot *)b)->id;
+    return (x > y) - (x < y);
+}
+
+static int32_t find_id(const id_slot *map, size_t n, int32_t id)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (map[mid].id < id)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && map[lo].id == id ? map[lo].index : -1;
+}
+
+/* pair history into the image's list, by particle id (ids are unique, not dense) */
+static int image_pairs(const gr_sim *sim, const image *im, gr_neigh *nb, const char *path,
+                       gr_diag *d)
+{
+    const gr_particles *p = &im->p;
     size_t S = sim->chain.state_size, rec = 8 + S;
-    int32_t maxid = 0;
-    for (size_t i = 0; i < p->n; i++)
-        maxid = p->id[i] > maxid ? p->id[i] : maxid;
-    int32_t *index = malloc(((size_t)maxid + 1) * sizeof *index);
-    if (!index)
+    id_slot *map = malloc((p->n + 1) * sizeof *map);
+    if (!map)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-    for (int32_t k = 0; k <= maxid; k++)
-        index[k] = -1;
     for (size_t i = 0; i < p->n; i++)
-        index[p->id[i] >= 0 ? p->id[i] : 0] = (int32_t)i;
+        map[i] = (id_slot){p->id[i], (int32_t)i};
+    qsort(map, p->n, sizeof *map, by_id);
     int rc = GR_OK;
+    for (size_t i = 1; i < p->n && !rc; i++)
+        if (map[i - 1].id == map[i].id)
+            rc = refuse(d, path, "two particles share an id");
     for (uint64_t k = 0; k < im->h.npairs && !rc; k++) {
         int32_t ids[2];
         memcpy(ids, im->pairs + k * rec, 8);
-        int32_t i = ids[0] >= 0 && ids[0] <= maxid ? index[ids[0]] : -1;
-        int32_t j = ids[1] >= 0 && ids[1] <= maxid ? index[ids[1]] : -1;
+        int32_t i = find_id(map, p->n, ids[0]), j = find_id(map, p->n, ids[1]);
         size_t at = SIZE_MAX;
         for (size_t q = i >= 0 ? nb->start[i] : 0; i >= 0 && q < nb->start[i + 1]; q++)
             if (nb->j[q] == j)
                 at = q;
-        if (at == SIZE_MAX) {
+        if (at == SIZE_MAX || nb->touch[at]) {
             rc = refuse(d, path, "a contact refers to particles that are not neighbours");
             break;
         }
         nb->touch[at] = 1;
         memcpy(nb->hist + at * S, im->pairs + k * rec + 8, S);
     }
-    free(index);
+    free(map);
+    return rc;
+}
+
+/* everything validated: move the image into the simulation; nothing here can fail */
+static void commit(gr_sim *sim, image *im, gr_neigh *nb, int resume)
+{
+    gr_particles_free(&sim->p);
+    sim->p = im->p;
+    im->p = (gr_particles){0};
+    gr_neigh_free(&sim->nb);
+    sim->nb = *nb;
+    sim->nb.builds = (size_t)im->h.builds;
+    for (int w = 0; w < sim->nwalls; w++) {
+        gr_wall *wl = &sim->walls[w];
+        free(wl->keys);
+        free(wl->hist);
+        wl->keys = im->wkeys[w];
+        wl->hist = im->whist[w];
+        wl->nkeys = wl->capkeys = im->wn[w];
+        wl->stats = im->wstats[w];
+        wl->stats.name = wl->name;   /* the saved pointer means nothing in this process */
+        wl->escaped = wl->stats.escaped;   /* the run's count goes on from the saved one */
+        im->wkeys[w] = NULL;
+        im->whist[w] = NULL;
+    }
+    const header *h = &im->h;
+    sim->time = h->time;
+    sim->dt = h->dt;
+    sim->step = h->step;
+    sim->stage = h->stage;
+    sim->stage_t0 = h->stage_t0;
+    sim->next_out = h->next_out;
+    sim->frame = h->frame;
+    if (!resume)
+        return;
+    free(sim->frame_time);
+    sim->frame_time = im->ftime;
+    im->ftime = NULL;
+    sim->wrote_out = h->wrote_out;
+    sim->last_out = h->last_out;
+    sim->begun = h->begun ? h->stage + 1 : 0;
+    sim->resume_csv = (long)h->csv_bytes;
+    sim->resume_threads = (int)h->nthreads;
+}
+
+static int read_impl(gr_sim *sim, const char *path, int *touched, int resume, gr_diag *d)
+{
+    buf b = {0};
+    image im = {0};
+    gr_neigh nb = {0};
+    if (touched)
+        *touched = 0;
+    int rc = load_file(path, &b, d);
+    if (!rc)
+        rc = parse(sim, &b, &im, path, d);
+    free(b.p);
+    if (!rc)
+        rc = image_neighbours(sim, &im, &nb, d);
+    if (!rc)
+        rc = image_pairs(sim, &im, &nb, path, d);
+    if (!rc) {
+        commit(sim, &im, &nb, resume);
+        if (touched)
+            *touched = 1;
+    } else {
+        gr_neigh_free(&nb);
+    }
+    image_free(&im);
     return rc;
 }
 
 int gr_checkpoint_read(gr_sim *sim, const char *path, int *touched, gr_diag *d)
 {
-    buf b = {0};
-    image im = {0};
-    int rc = load_file(path, &b, d);
-    if (!rc)
-        rc = parse(sim, &b, &im, path, d);
-    free(b.p);
-    if (touched)
-        *touched = rc == GR_OK;   /* from here on the simulation holds the file's state */
-    if (rc) {
-        image_free(&im);
-        return rc;
-    }
-    gr_particles_free(&sim->p);
-    sim->p = im.p;
-    im.p = (gr_particles){0};
-    rc = rebuild_neighbours(sim, d);
-    if (!rc)
-        rc = restore_pairs(sim, &im, path, d);
-    for (int w = 0; !rc && w < sim->nwalls; w++) {
-        gr_wall *wl = &sim->walls[w];
-        free(wl->keys);
-        free(wl->hist);
-        wl->keys = im.wkeys[w];
-        wl->hist = im.whist[w];
-        wl->nkeys = wl->capkeys = im.wn[w];
-        wl->stats = im.wstats[w];
-        wl->stats.name = wl->name;   /* the saved pointer means nothing in this process */
-        im.wkeys[w] = NULL;
-        im.whist[w] = NULL;
-    }
-    if (!rc) {
-        sim->time = im.h.time;
-        sim->dt = im.h.dt;
-        sim->step = im.h.step;
-        sim->stage = im.h.stage;
-        sim->stage_t0 = im.h.stage_t0;
-        sim->next_out = im.h.next_out;
-        sim->frame = im.h.frame;
-    }
-    image_free(&im);
-    return rc;
+    return read_impl(sim, path, touched, 0, d);
+}
+
+int gr_checkpoint_resume(gr_sim *sim, const char *path, gr_diag *d)
+{
+    return read_impl(sim, path, NULL, 1, d);
 }

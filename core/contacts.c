@@ -57,6 +57,9 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
     zero_outputs(bb, n, sim->dim);
     for (size_t k = 0; k < n && S; k++)
         memcpy(bb->hist + k * S, bb->home[k], S);
+    /* guard steps only (core/guards.c): inputs sane, and which slot made a non-finite value */
+    if (sim->guard_now && gr_guard_inputs(sim, bb, n, d))
+        return d->status;
     for (int s = 0; s < GR_SLOTS; s++) {
         const gr_slot *sl = &ch->slot[s];
         if (!sl->desc)
@@ -67,6 +70,8 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
         if (rc)
             return gr_diag_prefix(d, "step %ld: %s '%s' (%s)", sim->step, slot_name[s],
                                   sl->desc->name, sl->file);
+        if (sim->guard_now && gr_guard_outputs(sim, bb, sl, s, n, d))
+            return d->status;
     }
     for (size_t k = 0; k < n && S; k++)
         memcpy(bb->home[k], bb->hist + k * S, S);
@@ -236,55 +241,79 @@ static void own_targets(gr_sim *sim, range_out *o)
 
 /* Workers after the first accumulate into private arrays, added in worker order, so a
  * fixed thread count gives bit-identical results run after run. */
-static int pairs_parallel(gr_sim *sim, gr_diag *d)
-{
-    gr_particles *p = &sim->p;
-    int nw = sim->nthreads, rc = GR_OK;
-    if (gr_workers_reserve(sim, p->n))
-        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", nw);
+typedef struct par_job {
+    gr_sim *sim;
+    int nw;
     range_out out[GR_MAX_THREADS];
     gr_diag dg[GR_MAX_THREADS];
-    int rcs[GR_MAX_THREADS] = {0};
-#pragma omp parallel num_threads(nw)
-    {
-        int w = gr_thread_id();
-        range_out *o = &out[w];
-        memset(o, 0, sizeof *o);
-        dg[w].status = 0;
-        dg[w].msg[0] = 0;
-        if (w == 0) {
-            own_targets(sim, o);
-        } else {
-            for (int a = 0; a < 3; a++) {
-                o->f[a] = a < sim->dim ? sim->wf[w][a] : NULL;
-                o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? sim->wt[w][a] : NULL;
-                if (o->f[a])
-                    memset(o->f[a], 0, p->n * sizeof(double));
-                if (o->t[a])
-                    memset(o->t[a], 0, p->n * sizeof(double));
-            }
-        }
-        rcs[w] = pairs_range(sim, sim->wbb[w], split_row(&sim->nb, w, nw),
-                             split_row(&sim->nb, w + 1, nw), o, &dg[w]);
-#pragma omp barrier
-        /* reduce: each thread adds a slice of particles, workers in fixed order */
-        size_t lo = p->n * (size_t)w / (size_t)nw, hi = p->n * (size_t)(w + 1) / (size_t)nw;
-        for (int q = 1; q < nw; q++)
-            for (int a = 0; a < 3; a++) {
-                if (out[0].f[a])
-                    for (size_t i = lo; i < hi; i++)
-                        out[0].f[a][i] += out[q].f[a][i];
-                if (out[0].t[a])
-                    for (size_t i = lo; i < hi; i++)
-                        out[0].t[a][i] += out[q].t[a][i];
-            }
+    int rc[GR_MAX_THREADS];
+} par_job;
+
+static void targets_of(gr_sim *sim, int w, range_out *o)
+{
+    gr_particles *p = &sim->p;
+    memset(o, 0, sizeof *o);
+    if (w == 0) {
+        own_targets(sim, o);
+        return;
     }
+    for (int a = 0; a < 3; a++) {
+        o->f[a] = a < sim->dim ? sim->wf[w][a] : NULL;
+        o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? sim->wt[w][a] : NULL;
+        if (o->f[a])
+            memset(o->f[a], 0, p->n * sizeof(double));
+        if (o->t[a])
+            memset(o->t[a], 0, p->n * sizeof(double));
+    }
+}
+
+static void pair_job(void *arg, int w)
+{
+    par_job *j = arg;
+    gr_sim *sim = j->sim;
+    targets_of(sim, w, &j->out[w]);
+    j->dg[w].status = 0;
+    j->dg[w].msg[0] = 0;
+    j->rc[w] = pairs_range(sim, sim->wbb[w], split_row(&sim->nb, w, j->nw),
+                           split_row(&sim->nb, w + 1, j->nw), &j->out[w], &j->dg[w]);
+}
+
+/* each worker adds a slice of particles; the workers' arrays in fixed order */
+static void reduce_job(void *arg, int w)
+{
+    par_job *j = arg;
+    size_t n = j->sim->p.n, lo = n * (size_t)w / (size_t)j->nw;
+    size_t hi = n * (size_t)(w + 1) / (size_t)j->nw;
+    range_out *o0 = &j->out[0];
+    for (int q = 1; q < j->nw; q++)
+        for (int a = 0; a < 3; a++) {
+            double *restrict f = o0->f[a], *restrict t = o0->t[a];
+            const double *restrict fq = j->out[q].f[a], *restrict tq = j->out[q].t[a];
+            for (size_t i = lo; f && i < hi; i++)
+                f[i] += fq[i];
+            for (size_t i = lo; t && i < hi; i++)
+                t[i] += tq[i];
+        }
+}
+
+size_t gr_pair_job_size(void) { return sizeof(par_job); }
+
+static int pairs_parallel(gr_sim *sim, gr_diag *d)
+{
+    if (gr_workers_reserve(sim, sim->p.n))
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
+    par_job *j = sim->job;
+    j->sim = sim;
+    j->nw = sim->nthreads;
+    gr_pool_run(sim->pool, pair_job, j);
+    gr_pool_run(sim->pool, reduce_job, j);
     sim->ncontacts = 0;
-    for (int w = 0; w < nw; w++) {
-        sim->ncontacts += out[w].ncontact;
-        if (rcs[w] && !rc) {
-            rc = rcs[w];
-            *d = dg[w];
+    int rc = GR_OK;
+    for (int w = 0; w < j->nw; w++) {
+        sim->ncontacts += j->out[w].ncontact;
+        if (j->rc[w] && !rc) {
+            rc = j->rc[w];
+            *d = j->dg[w];
         }
     }
     return rc;
@@ -292,7 +321,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
 
 int gr_pairs_compute(gr_sim *sim, gr_diag *d)
 {
-    if (sim->nthreads > 1 && sim->nb.npairs > 4096)
+    if (sim->pool && sim->nb.npairs > 4096)
         return pairs_parallel(sim, d);
     range_out o = {0};
     own_targets(sim, &o);

@@ -79,6 +79,7 @@ int gr_particles_add(gr_particles *p, const double *x, double r, double density,
                      int layer);
 void gr_particles_remove_if(gr_particles *p, const unsigned char *kill);
 void gr_particles_free(gr_particles *p);
+int gr_particles_permute(gr_particles *p, const int32_t *order);
 
 /* ---- neighbour list (CSR, j > i, history per pair) ----------------------------------- */
 typedef struct gr_neigh {
@@ -90,10 +91,12 @@ typedef struct gr_neigh {
     size_t nrows;
     double skin;
     size_t builds;
+    size_t sorts;
 } gr_neigh;
 int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_diag *d);
 int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
                      gr_diag *d);
+int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d);
 bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
 void gr_neigh_free(gr_neigh *nb);
 
@@ -136,6 +139,7 @@ typedef struct gr_batch_buf {
 } gr_batch_buf;
 
 typedef struct gr_record gr_record;
+typedef struct gr_pool gr_pool;
 
 typedef struct gr_stage {
     char *name;
@@ -169,6 +173,8 @@ struct gr_sim {
     gr_batch_buf *wbb[GR_MAX_THREADS];         /* per worker; wbb[0] == bb */
     double *wf[GR_MAX_THREADS][3], *wt[GR_MAX_THREADS][3];
     size_t wcap;
+    gr_pool *pool;             /* NULL with one thread */
+    struct par_job *job;       /* the pool's job record (core/contacts.c) */
     double dt, time, rayleigh;
     long step;
     int integrator;            /* 0 velocity Verlet, 1 symplectic Euler */
@@ -198,6 +204,23 @@ struct gr_sim {
     bool escape_delete;
     bool wrote_out;            /* an output instant was written, at last_out */
     double last_out;
+    /* checkpoints (output.checkpoint_every) and --resume */
+    double ckpt_every;         /* s of simulated time; <0: a tenth of each stage; 0: off */
+    double next_ckpt;
+    double last_ckpt;          /* time of the last checkpoint written; <0 none */
+    int begun;                 /* 1 + the stage whose start (overrides, output) has run */
+    bool resumed;              /* state read by gr_sim_resume: continue, do not start over */
+    long resume_csv;           /* walls.csv length when the resumed checkpoint was saved */
+    int resume_threads;
+    /* numerical guards (scenario group guards), checked every guard_every steps */
+    long guard_every;
+    double max_overlap;        /* of the smaller radius */
+    double max_travel;         /* |v| dt of the radius */
+    double max_ke_jump;        /* 0 off */
+    bool guard_now;            /* this step's force pass checks every batch */
+    bool guard_have;           /* guard_ke/pe hold the last check's energies */
+    double guard_ke, guard_pe, guard_floor;
+    long guard_step;           /* the last clean check */
 };
 
 int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,
@@ -235,13 +258,22 @@ int gr_fig_tracks(const double *xy, int ntrack, int nsamp, const double box[4],
 int gr_fig_stresses(const double *t, int n, const double *const *sn, const double *const *tau,
                     const char *const *names, int ns, double weight, const char *path, int w,
                     int h, gr_diag *d);
-int gr_thread_id(void);
+void gr_pool_run(gr_pool *pl, void (*fn)(void *, int), void *arg);
+size_t gr_pair_job_size(void);
 int gr_threads_default(int requested);
 int gr_workers_init(gr_sim *sim);
 int gr_workers_reserve(gr_sim *sim, size_t n);
 void gr_workers_free(gr_sim *sim);
 int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d);
 int gr_checkpoint_read(gr_sim *sim, const char *path, int *touched, gr_diag *d);
+/* like gr_checkpoint_read, plus where the output stood (frame times, walls.csv length) */
+int gr_checkpoint_resume(gr_sim *sim, const char *path, gr_diag *d);
+/* guards (core/guards.c) */
+int gr_guards_read(gr_sim *sim, gr_diag *d);
+int gr_guard_inputs(const gr_sim *sim, const gr_batch_buf *bb, size_t n, gr_diag *d);
+int gr_guard_outputs(const gr_sim *sim, const gr_batch_buf *bb, const gr_slot *sl, int slot,
+                     size_t n, gr_diag *d);
+int gr_guard_state(gr_sim *sim, bool full, gr_diag *d);
 int gr_output_vtk(const gr_sim *sim, const char *path, gr_diag *d);
 
 #endif

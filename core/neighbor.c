@@ -1,7 +1,9 @@
 /* Neighbour search: cell lists feeding a Verlet list with a skin. Rebuilt when some particle
  * has moved more than half the skin since the last build. The cell edge comes from the
  * largest radius, so polydisperse packings are searched correctly. Each pair owns a block of
- * contact history, carried across rebuilds by looking the pair up in the old list. */
+ * contact history, carried across rebuilds by looking the pair up in the old list. Pairs
+ * are oriented by particle id (i has the lower id), which survives the periodic spatial
+ * sort of the particle arrays (gr_neigh_sort) that keeps neighbours close in memory. */
 #include "internal.h"
 
 #include <math.h>
@@ -118,7 +120,9 @@ static int scan_row(gr_neigh *nb, const grid *g, const gr_particles *p, size_t i
                               (size_t)(p->dim == 3 ? g->nc[1] : 1) * (size_t)cz);
                 for (size_t q = g->start[cell]; q < g->start[cell + 1]; q++) {
                     int32_t j = g->item[q];
-                    if ((size_t)j <= i)
+                    /* each pair once, oriented by id (not index), so that reordering the
+                     * particles never flips a pair and its history stays valid */
+                    if (p->id[j] <= p->id[i])
                         continue;
                     double r2 = 0, cut = p->r[i] + p->r[j] + nb->skin;
                     for (int a = 0; a < p->dim; a++) {
@@ -258,4 +262,111 @@ int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size
     nb->npairs = out;
     free(map);
     return GR_OK;
+}
+
+/* ---- spatial sort ------------------------------------------------------------------------ */
+
+typedef struct key_idx {
+    uint64_t key;
+    int32_t idx;
+} key_idx;
+
+static int cmp_key(const void *a, const void *b)
+{
+    const key_idx *x = a, *y = b;
+    return x->key < y->key ? -1 : x->key > y->key ? 1 : x->idx - y->idx;
+}
+
+/* order[k] = old index of the particle that goes to place k: cells of a coarse grid in
+ * row-major order, so particles that touch sit close in every array */
+static int sort_order(const gr_particles *p, double cell, int32_t *order)
+{
+    key_idx *ki = malloc((p->n + 1) * sizeof *ki);
+    if (!ki)
+        return GR_ERR_NOMEM;
+    double lo[3] = {INFINITY, INFINITY, INFINITY};
+    for (int a = 0; a < p->dim; a++)
+        for (size_t i = 0; i < p->n; i++)
+            lo[a] = fmin(lo[a], p->x[a][i]);
+    for (size_t i = 0; i < p->n; i++) {
+        uint64_t key = 0;
+        for (int a = p->dim - 1; a >= 0; a--) {
+            double c = floor((p->x[a][i] - lo[a]) / cell);
+            key = key * 2097152u + (uint64_t)(c < 0 ? 0 : c > 2097151 ? 2097151 : c);
+        }
+        ki[i].key = key;
+        ki[i].idx = (int32_t)i;
+    }
+    qsort(ki, p->n, sizeof *ki, cmp_key);
+    for (size_t k = 0; k < p->n; k++)
+        order[k] = ki[k].idx;
+    free(ki);
+    return GR_OK;
+}
+
+typedef struct pair_rec {
+    int32_t i, j;
+    size_t old;
+} pair_rec;
+
+static int cmp_pair(const void *a, const void *b)
+{
+    const pair_rec *x = a, *y = b;
+    return x->i != y->i ? (x->i < y->i ? -1 : 1) : (x->j < y->j ? -1 : x->j > y->j);
+}
+
+/* renumber the list to the new particle order: rows and columns through where[] */
+static int permute_list(gr_neigh *nb, const int32_t *where, size_t state_size, gr_diag *d)
+{
+    size_t np = nb->npairs;
+    pair_rec *pr = malloc((np + 1) * sizeof *pr);
+    unsigned char *hist = malloc(np * state_size + 1), *touch = malloc(np + 1);
+    int32_t *jj = malloc((np + 1) * sizeof *jj);
+    size_t *start = calloc(nb->nrows + 1, sizeof *start);
+    if (!pr || !hist || !touch || !jj || !start) {
+        free(pr), free(hist), free(touch), free(jj), free(start);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory sorting particles");
+    }
+    for (size_t i = 0; i < nb->nrows; i++)
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++)
+            pr[k] = (pair_rec){where[i], where[nb->j[k]], k};
+    qsort(pr, np, sizeof *pr, cmp_pair);
+    for (size_t k = 0; k < np; k++) {
+        start[pr[k].i + 1]++;
+        jj[k] = pr[k].j;
+        touch[k] = nb->touch[pr[k].old];
+        memcpy(hist + k * state_size, nb->hist + pr[k].old * state_size, state_size);
+    }
+    for (size_t i = 0; i < nb->nrows; i++)
+        start[i + 1] += start[i];
+    free(pr);
+    free(nb->start), free(nb->j), free(nb->hist), free(nb->touch);
+    nb->start = start;
+    nb->j = jj;
+    nb->hist = hist;
+    nb->touch = touch;
+    nb->cap_pairs = np;
+    return GR_OK;
+}
+
+int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d)
+{
+    if (p->n < 2)
+        return GR_OK;
+    double rmax = 0;
+    for (size_t i = 0; i < p->n; i++)
+        rmax = fmax(rmax, p->r[i]);
+    int32_t *order = malloc(p->n * sizeof *order), *where = malloc(p->n * sizeof *where);
+    int rc = order && where ? sort_order(p, 2 * rmax + nb->skin, order) : GR_ERR_NOMEM;
+    if (!rc) {
+        for (size_t k = 0; k < p->n; k++)
+            where[order[k]] = (int32_t)k;
+        rc = gr_particles_permute(p, order);
+    }
+    if (!rc && nb->start && nb->nrows == p->n)
+        rc = permute_list(nb, where, state_size, d);
+    free(order);
+    free(where);
+    nb->sorts++;
+    return rc == GR_ERR_NOMEM ? gr_diag_set(d, rc, "out of memory sorting particles") : rc;
 }

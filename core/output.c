@@ -8,10 +8,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 typedef struct out_cfg {
-    double every;
-    int vtk, walls;
+    double every, ckpt;
+    int vtk, walls, figures;
 } out_cfg;
 
 static int mkdir_p(const char *dir)
@@ -33,15 +34,40 @@ static int read_out_cfg(gr_sim *sim, out_cfg *oc, gr_diag *d)
     oc->every = 0;
     oc->vtk = 1;
     oc->walls = 1;
-    int rc = gr_check_keys(sim, o, "every,vtk,walls,figures,snapshots,picture_size,record", "output",
-                           d);
+    oc->figures = 1;
+    oc->ckpt = -1;
+    int rc = gr_check_keys(sim, o, "every,vtk,walls,figures,snapshots,picture_size,record,"
+                           "checkpoint_every", "output", d);
     if (!rc)
         rc = gr_get_number(sim, o, "every", 0, 1e300, &oc->every, d);
+    if (!rc)
+        rc = gr_get_number(sim, o, "checkpoint_every", 0, 1e300, &oc->ckpt, d);
     if (o) {
         config_setting_lookup_bool(o, "vtk", &oc->vtk);
         config_setting_lookup_bool(o, "walls", &oc->walls);
+        config_setting_lookup_bool(o, "figures", &oc->figures);
     }
     return rc;
+}
+
+static int write_pvd(gr_sim *sim, gr_diag *d);
+
+/* --resume: walls.csv goes on from the length it had at the checkpoint (rows written after
+ * it are written again by the resumed run), and the .pvd lists the frames so far */
+static int reopen_walls(gr_sim *sim, const char *path, gr_diag *d)
+{
+    struct stat st;
+    if (stat(path, &st) || st.st_size < sim->resume_csv)
+        return gr_diag_set(d, GR_ERR_IO, "cannot resume: %s is missing or shorter (%lld "
+                           "bytes) than when the checkpoint was written (%ld bytes)", path,
+                           stat(path, &st) ? -1LL : (long long)st.st_size, sim->resume_csv);
+    if (truncate(path, (off_t)sim->resume_csv))
+        return gr_diag_set(d, GR_ERR_IO, "cannot resume: truncating %s: %s", path,
+                           strerror(errno));
+    sim->wall_csv = fopen(path, "a");
+    if (!sim->wall_csv)
+        return gr_diag_set(d, GR_ERR_IO, "cannot append to %s: %s", path, strerror(errno));
+    return GR_OK;
 }
 
 int gr_output_open(gr_sim *sim, gr_diag *d)
@@ -51,18 +77,25 @@ int gr_output_open(gr_sim *sim, gr_diag *d)
     if (rc)
         return rc;
     sim->out_every = oc.every > 0 ? oc.every : INFINITY;
-    sim->next_out = sim->time;
+    if (!sim->resumed)   /* a resumed run keeps the instants the checkpoint had */
+        sim->next_out = sim->time;
     sim->vtk = oc.vtk;
+    sim->ckpt_every = oc.ckpt;
     if (!sim->opt.out_dir)
         return GR_OK;
     if (mkdir_p(sim->opt.out_dir))
         return gr_diag_set(d, GR_ERR_IO, "cannot create output folder %s: %s",
                            sim->opt.out_dir, strerror(errno));
-    sim->measure_walls = sim->nwalls > 0 && oc.walls;
-    if (!sim->measure_walls)
+    if (sim->resumed && sim->vtk && sim->frame > 0 && (rc = write_pvd(sim, d)))
+        return rc;
+    /* wall totals are summed only for a reader: walls.csv, or the 2D figures (report.c) */
+    sim->measure_walls = sim->nwalls > 0 && (oc.walls || (oc.figures && sim->dim == 2));
+    if (!sim->nwalls || !oc.walls)
         return GR_OK;
     char path[4096];
     snprintf(path, sizeof path, "%s/walls.csv", sim->opt.out_dir);
+    if (sim->resumed)
+        return reopen_walls(sim, path, d);
     sim->wall_csv = fopen(path, "w");
     if (!sim->wall_csv)
         return gr_diag_set(d, GR_ERR_IO, "cannot write %s: %s", path, strerror(errno));
@@ -142,18 +175,23 @@ int gr_output_vtk(const gr_sim *sim, const char *path, gr_diag *d)
 
 static int write_pvd(gr_sim *sim, gr_diag *d)
 {
-    char path[4096];
+    /* written aside and renamed: a run killed mid-write leaves the previous list whole */
+    char path[4096], tmp[4200];
     snprintf(path, sizeof path, "%s/particles.pvd", sim->opt.out_dir);
-    FILE *f = fopen(path, "w");
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
     if (!f)
-        return gr_diag_set(d, GR_ERR_IO, "cannot write %s: %s", path, strerror(errno));
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s: %s", tmp, strerror(errno));
     fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
             "<Collection>\n");
     for (int k = 0; k < sim->frame; k++)
         fprintf(f, "<DataSet timestep=\"%.9g\" file=\"particles_%05d.vtu\"/>\n",
                 sim->frame_time[k], k);
     fprintf(f, "</Collection>\n</VTKFile>\n");
-    fclose(f);
+    int bad = ferror(f);
+    bad |= fclose(f);
+    if (bad || rename(tmp, path))
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s: %s", path, strerror(errno));
     return GR_OK;
 }
 

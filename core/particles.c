@@ -131,3 +131,32 @@ void gr_particles_free(gr_particles *p)
     free(p->layer);
     memset(p, 0, sizeof *p);
 }
+
+/* place k receives the particle that was at order[k] */
+int gr_particles_permute(gr_particles *p, const int32_t *order)
+{
+    double **list[32];
+    int n = arrays(p, list);
+    double *tmp = malloc((p->n + 1) * sizeof *tmp);
+    int32_t *itmp = malloc((p->n + 1) * sizeof *itmp);
+    if (!tmp || !itmp) {
+        free(tmp);
+        free(itmp);
+        return GR_ERR_NOMEM;
+    }
+    for (int a = 0; a < n; a++) {
+        double *arr = *list[a];
+        for (size_t k = 0; k < p->n; k++)
+            tmp[k] = arr[order[k]];
+        memcpy(arr, tmp, p->n * sizeof *tmp);
+    }
+    int32_t *ia[3] = {p->id, p->mat, p->layer};
+    for (int a = 0; a < 3; a++) {
+        for (size_t k = 0; k < p->n; k++)
+            itmp[k] = ia[a][order[k]];
+        memcpy(ia[a], itmp, p->n * sizeof *itmp);
+    }
+    free(tmp);
+    free(itmp);
+    return GR_OK;
+}

@@ -311,7 +311,7 @@ static int read_scene(gr_sim *sim, gr_diag *d)
     config_t *cfg = &sim->sc->cfg;
     int rc = gr_check_keys(sim, config_root_setting(cfg),
                            "dimension,gravity,materials,contact,walls,particles,time,neighbor,"
-                           "measure,output,stages,title,boundary", "scenario", d);
+                           "measure,output,stages,title,boundary,guards", "scenario", d);
     if (rc)
         return rc;
     const config_setting_t *dim = config_lookup(cfg, "dimension");
@@ -427,6 +427,8 @@ int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, 
         rc = read_time(sim, d);
     if (!rc)
         rc = read_stages(sim, d);
+    if (!rc)
+        rc = gr_guards_read(sim, d);
     if (!rc)
         rc = check_step(sim, d);
     if (!rc) {
@@ -583,6 +585,35 @@ static void describe_chain(const gr_chain *ch, FILE *f, const char *indent)
     fprintf(f, "%shistory    %zu bytes per contact\n", indent, ch->state_size);
 }
 
+/* history kept per contact: the pair list's, and each wall's whose chain differs */
+static void describe_history(const gr_sim *sim, FILE *f)
+{
+    if (sim->chain.state_size)
+        fprintf(f, " history[%zu B/contact]", sim->chain.state_size);
+    for (int k = 0; k < sim->nwalls; k++) {
+        const gr_wall *w = &sim->walls[k];
+        if (w->own_chain && w->chain.state_size)
+            fprintf(f, " history(wall %s)[%zu B/contact]", w->name, w->chain.state_size);
+    }
+}
+
+/* what `granite run` will do about wall totals (core/output.c decides the same way); an
+ * embedding program that writes no output folder always gets them (gr_sim_wall_stats) */
+static const char *wall_measurement(const gr_sim *sim)
+{
+    if (!sim->nwalls)
+        return "";
+    int walls = 1, figures = 1;
+    const config_setting_t *o = config_lookup(&sim->sc->cfg, "output");
+    if (o) {
+        config_setting_lookup_bool(o, "walls", &walls);
+        config_setting_lookup_bool(o, "figures", &figures);
+    }
+    if (walls)
+        return " wall-measurement(walls.csv)";
+    return figures && sim->dim == 2 ? " wall-measurement(figures)" : "";
+}
+
 void gr_sim_describe(const gr_sim *sim, FILE *f)
 {
     const gr_particles *p = &sim->p;
@@ -607,16 +638,14 @@ void gr_sim_describe(const gr_sim *sim, FILE *f)
             sim->dim);
     if (p->rot)
         fprintf(f, " omega[%d] torque[%d] inertia", sim->dim == 2 ? 1 : 3, sim->dim == 2 ? 1 : 3);
-    if (sim->chain.state_size)
-        fprintf(f, " history[%zu B/contact]", sim->chain.state_size);
+    describe_history(sim, f);
     char esc[80] = "";
     if (sim->nwalls && sim->check_every > 0)
         snprintf(esc, sizeof esc, " escape-check(every %ld steps, %s)", sim->check_every,
                  sim->escape_delete ? "delete" : "stop");
     fprintf(f, "\npasses     %sneighbour-list pair-contacts%s%s%s%s\n",
             sim->has_gravity ? "gravity " : "", sim->nwalls ? " wall-contacts" : "",
-            p->rot ? " spin-integration" : "",
-            sim->nwalls ? " wall-measurement(when output asks)" : "", esc);
+            p->rot ? " spin-integration" : "", wall_measurement(sim), esc);
     fprintf(f, "stages    ");
     for (int k = 0; k < sim->nstages; k++)
         fprintf(f, " %s(%g s)", sim->stages[k].name, sim->stages[k].duration);

@@ -83,6 +83,11 @@ static int check_escapes(gr_sim *sim, long step, gr_diag *d)
     return gr_walls_escapes(sim, step, d);
 }
 
+/* Every GR_SORT_EVERY rebuilds, scenes too large for the caches are reordered in space so
+ * that touching particles sit close in memory (measured in docs/performance.md); smaller
+ * scenes keep their creation order. Ids, not indices, name particles across a sort. */
+#define GR_SORT_EVERY 20
+#define GR_SORT_MIN 8192
 static int refresh_neighbours(gr_sim *sim, gr_diag *d)
 {
     int rc = check_escapes(sim, sim->step + 1, d);   /* positions of the step being taken */
@@ -90,22 +95,13 @@ static int refresh_neighbours(gr_sim *sim, gr_diag *d)
         return rc;
     if (!gr_neigh_stale(&sim->nb, &sim->p))
         return GR_OK;
+    if (sim->p.n >= GR_SORT_MIN && sim->nb.builds % GR_SORT_EVERY == 0 &&
+        (rc = gr_neigh_sort(&sim->nb, &sim->p, sim->chain.state_size, d)))
+        return rc;
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
 }
 
-static int check_finite(gr_sim *sim, gr_diag *d)
-{
-    gr_particles *p = &sim->p;
-    for (int a = 0; a < sim->dim; a++)
-        for (size_t i = 0; i < p->n; i++)
-            if (!isfinite(p->x[a][i]) || !isfinite(p->v[a][i]))
-                return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld (t = %g s): particle %d has a "
-                                   "non-finite position or velocity", sim->step, sim->time,
-                                   p->id[i]);
-    return GR_OK;
-}
-
-static int one_step(gr_sim *sim, gr_diag *d)
+static int step_body(gr_sim *sim, gr_diag *d)
 {
     double dt = sim->dt;
     int rc;
@@ -128,9 +124,16 @@ static int one_step(gr_sim *sim, gr_diag *d)
             return rc;
     }
     sim->step++;
-    if (sim->step % 1000 == 0)
-        return check_finite(sim, d);
-    return GR_OK;
+    return sim->guard_now ? gr_guard_state(sim, true, d) : GR_OK;
+}
+
+/* a guard step (core/guards.c) checks every batch of its force pass and every particle */
+static int one_step(gr_sim *sim, gr_diag *d)
+{
+    sim->guard_now = sim->guard_every > 0 && (sim->step + 1) % sim->guard_every == 0;
+    int rc = step_body(sim, d);
+    sim->guard_now = false;
+    return rc;
 }
 
 double gr_sim_kinetic_energy(const gr_sim *sim)
@@ -179,12 +182,99 @@ static int output_now(gr_sim *sim, gr_diag *d)
     return rc ? rc : gr_record_sample(sim, d);
 }
 
+/* ---- checkpoints ----------------------------------------------------------------------- */
+
+/* output.checkpoint_every: seconds of simulated time; by default a tenth of the stage */
+static double checkpoint_period(const gr_sim *sim)
+{
+    return sim->ckpt_every < 0 ? 0.1 * sim->stages[sim->stage].duration : sim->ckpt_every;
+}
+
+/* instants counted from the stage start, so a resumed run keeps the same ones */
+static void schedule_checkpoints(gr_sim *sim)
+{
+    double every = checkpoint_period(sim);
+    if (!(every > 0) || !sim->opt.out_dir) {
+        sim->next_ckpt = INFINITY;
+        return;
+    }
+    double k = floor((sim->time - sim->stage_t0 + 0.5 * sim->dt) / every) + 1;
+    sim->next_ckpt = sim->stage_t0 + k * every;
+}
+
+/* DIR/checkpoint.ckpt, after the particle guards: a bad state never replaces a good one */
+static int write_checkpoint(gr_sim *sim, gr_diag *d)
+{
+    if (!sim->opt.out_dir)
+        return GR_OK;
+    int rc = gr_guard_state(sim, false, d);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/checkpoint.ckpt", sim->opt.out_dir);
+    if (!rc)
+        rc = gr_checkpoint_write(sim, path, d);
+    if (!rc)
+        sim->last_ckpt = sim->time;
+    return rc;
+}
+
+/* periodic checkpoints, and the one a signal asks for before the run stops */
+static int checkpoint_due(gr_sim *sim, gr_diag *d)
+{
+    int sig = sim->opt.stop ? (int)*sim->opt.stop : 0;
+    if (!sig && !(sim->time >= sim->next_ckpt - 0.5 * sim->dt))
+        return GR_OK;
+    int rc = write_checkpoint(sim, d);
+    schedule_checkpoints(sim);
+    if (rc || !sig)
+        return rc;
+    if (!sim->opt.out_dir)
+        return gr_diag_set(d, GR_ERR_INTERRUPTED, "interrupted (signal %d) at step %ld, t = %g "
+                           "s (no output folder: nothing saved)", sig, sim->step, sim->time);
+    return gr_diag_set(d, GR_ERR_INTERRUPTED, "interrupted (signal %d) at step %ld, t = %g s: "
+                       "the state is saved in %s/checkpoint.ckpt; continue with granite run "
+                       "--resume %s", sig, sim->step, sim->time, sim->opt.out_dir,
+                       sim->opt.out_dir);
+}
+
+/* a run stopped by a numerical failure says which checkpoint is still good */
+static void name_last_checkpoint(const gr_sim *sim, gr_diag *d)
+{
+    size_t n = strlen(d->msg);
+    if (d->status != GR_ERR_NUMERIC || !sim->opt.out_dir || n + 1 >= sizeof d->msg)
+        return;
+    if (sim->last_ckpt >= 0)
+        snprintf(d->msg + n, sizeof d->msg - n, "; the last good checkpoint (t = %g s) is kept "
+                 "in %s/checkpoint.ckpt", sim->last_ckpt, sim->opt.out_dir);
+    else
+        snprintf(d->msg + n, sizeof d->msg - n, "; no checkpoint was written before it");
+}
+
+int gr_sim_resume(gr_sim *sim, const char *path, gr_diag *d)
+{
+    int rc = gr_checkpoint_resume(sim, path, d);
+    if (rc)
+        return rc;
+    sim->resumed = true;
+    sim->forces_valid = true;   /* saved with the state */
+    sim->last_ckpt = sim->time;
+    if (sim->resume_threads && sim->resume_threads != sim->nthreads)
+        fprintf(sim->log, "granite: warning: the run was started with %d worker threads and "
+                "resumes with %d: it will not be bit-identical to an uninterrupted run\n",
+                sim->resume_threads, sim->nthreads);
+    fprintf(sim->log, "granite: resuming from %s at t = %g s, step %ld (%s '%s')\n", path,
+            sim->time, sim->step, sim->stage < sim->nstages ? "stage" : "finished after",
+            sim->stages[sim->stage < sim->nstages ? sim->stage : sim->nstages - 1].name);
+    return GR_OK;
+}
+
 static int stage_begin(gr_sim *sim, gr_diag *d)
 {
     gr_stage *st = &sim->stages[sim->stage];
     sim->stage_t0 = sim->time;
     sim->next_out = sim->time;   /* output instants count from each stage's start */
     int rc = sim->any_stage_walls ? gr_walls_apply_stage(sim, st->walls, d) : GR_OK;
+    if (!rc && sim->p.n >= GR_SORT_MIN)   /* a settled packing is reordered once at the start */
+        rc = gr_neigh_sort(&sim->nb, &sim->p, sim->chain.state_size, d);
     if (!rc && sim->check_every > 0 && sim->nwalls)   /* placed outside: caught at once */
         rc = gr_walls_escapes(sim, sim->step, d);
     /* forces are computed once per state: a second evaluation would advance the history
@@ -193,6 +283,25 @@ static int stage_begin(gr_sim *sim, gr_diag *d)
         rc = gr_sim_compute_forces(sim, d);
     if (!rc && sim->stage == recorded_stage(sim) && !sim->rec)
         rc = gr_record_begin(sim, d);
+    sim->begun = sim->stage + 1;
+    schedule_checkpoints(sim);
+    return rc;
+}
+
+/* a resumed run re-enters the stage it was saved in: the stage's wall parameters again,
+ * but its clocks, output instants and forces come from the checkpoint */
+static int stage_continue(gr_sim *sim, gr_diag *d)
+{
+    gr_stage *st = &sim->stages[sim->stage];
+    int rc = sim->any_stage_walls ? gr_walls_apply_stage(sim, st->walls, d) : GR_OK;
+    if (!rc && sim->stage == recorded_stage(sim) && !sim->rec) {
+        rc = gr_record_begin(sim, d);
+        if (!rc && sim->rec)
+            fprintf(sim->log, "granite: note: the figures and report of stage '%s' cover the "
+                    "part after the resume (t >= %g s); walls.csv and the frames are whole\n",
+                    st->name, sim->time);
+    }
+    schedule_checkpoints(sim);
     return rc;
 }
 
@@ -290,6 +399,13 @@ static void progress(gr_sim *sim, double *last, long *last_step, bool final)
 
 int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
 {
+    /* the first half-kick needs the forces of the current state; a simulation stepped
+     * without gr_sim_run has had no stage start to compute them */
+    if (nsteps > 0 && !sim->forces_valid) {
+        int rc = gr_sim_compute_forces(sim, d);
+        if (rc)
+            return rc;
+    }
     for (long k = 0; k < nsteps; k++) {
         int rc = one_step(sim, d);
         if (rc)
@@ -300,15 +416,18 @@ int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
 
 int gr_sim_run(gr_sim *sim, gr_diag *d)
 {
-    int rc = sim->step == 0 ? gr_cache_try_load(sim, d) : GR_OK;
+    sim->last_ckpt = sim->resumed ? sim->last_ckpt : -1;
+    int rc = sim->step == 0 && !sim->resumed ? gr_cache_try_load(sim, d) : GR_OK;
     if (!rc)
         rc = gr_output_open(sim, d);
     for (; !rc && sim->stage < sim->nstages; sim->stage++) {
-        if ((rc = stage_begin(sim, d)))
+        bool cont = sim->resumed && sim->begun == sim->stage + 1;
+        sim->resumed = false;
+        if ((rc = cont ? stage_continue(sim, d) : stage_begin(sim, d)))
             break;
         double last = now();
         long last_step = sim->step;
-        if (!rc)
+        if (!rc && !cont)   /* a resumed stage wrote its first instant before it was saved */
             rc = output_now(sim, d);
         while (!rc && !stage_done(sim)) {
             rc = one_step(sim, d);
@@ -316,6 +435,8 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
                 sim->opt.on_step(sim, sim->opt.user);
             if (!rc && sim->time >= sim->next_out - 0.5 * sim->dt)
                 rc = output_now(sim, d);
+            if (!rc)
+                rc = checkpoint_due(sim, d);
             progress(sim, &last, &last_step, false);
         }
         progress(sim, &last, &last_step, true);
@@ -330,6 +451,10 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
     }
     if (!rc)
         rc = gr_output_write(sim, d);
+    if (!rc)   /* the finished state: a --resume of it has nothing left to do */
+        rc = write_checkpoint(sim, d);
+    if (rc)
+        name_last_checkpoint(sim, d);
     return rc;
 }
 
@@ -340,8 +465,12 @@ int gr_sim_has_field(const gr_sim *sim, gr_field f)
     switch (f) {
     case GR_FIELD_OMEGA:
     case GR_FIELD_TORQUE: return sim->p.rot;
-    case GR_FIELD_HISTORY: return sim->chain.state_size > 0 || sim->nb.hist == NULL ? 
-                                  sim->chain.state_size > 0 : 0;
+    case GR_FIELD_HISTORY: {   /* kept per pair or per wall contact, by any chain */
+        size_t S = sim->chain.state_size;
+        for (int k = 0; k < sim->nwalls; k++)
+            S = S > sim->walls[k].chain.state_size ? S : sim->walls[k].chain.state_size;
+        return S > 0;
+    }
     default: return f < GR_FIELD_COUNT;
     }
 }

@@ -1,33 +1,118 @@
-/* Worker threads (OpenMP) for the pair-force pass: each worker has its own batch buffer and,
- * after the first, private force and torque arrays that are added in worker order. */
+/* Worker threads for the pair-force pass: a small pthread pool whose workers sleep on a
+ * condition variable between jobs. (OpenMP's spinning barriers were measured 10x slower
+ * than one thread when other processes share the cores; passive waiting costs a few
+ * microseconds per job against milliseconds of work.) Each worker has its own batch buffer
+ * and, after the first, private force and torque arrays that are added in worker order, so
+ * a fixed thread count gives bit-identical results. */
 #include "internal.h"
 
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
+#include <unistd.h>
 
-int gr_thread_id(void)
+struct gr_pool {
+    pthread_t th[GR_MAX_THREADS];
+    int n;                   /* workers including the caller (worker 0) */
+    pthread_mutex_t m;
+    pthread_cond_t go, done;
+    long gen;                /* job generation: workers wait for it to change */
+    int pending, quit;
+    void (*fn)(void *arg, int w);
+    void *arg;
+};
+
+typedef struct start_arg {
+    gr_pool *pool;
+    int w;
+} start_arg;
+
+static void *worker_main(void *p)
 {
-#ifdef _OPENMP
-    return omp_get_thread_num();
-#else
-    return 0;
-#endif
+    start_arg sa = *(start_arg *)p;
+    free(p);
+    gr_pool *pl = sa.pool;
+    long seen = 0;
+    pthread_mutex_lock(&pl->m);
+    for (;;) {
+        while (pl->gen == seen && !pl->quit)
+            pthread_cond_wait(&pl->go, &pl->m);
+        if (pl->quit)
+            break;
+        seen = pl->gen;
+        pthread_mutex_unlock(&pl->m);
+        pl->fn(pl->arg, sa.w);
+        pthread_mutex_lock(&pl->m);
+        if (--pl->pending == 0)
+            pthread_cond_signal(&pl->done);
+    }
+    pthread_mutex_unlock(&pl->m);
+    return NULL;
 }
 
-/* --threads / GRANITE_THREADS, else OpenMP's default (OMP_NUM_THREADS or the cores) */
+/* run fn(arg, w) for every worker w, the caller being worker 0; returns when all are done */
+void gr_pool_run(gr_pool *pl, void (*fn)(void *, int), void *arg)
+{
+    pthread_mutex_lock(&pl->m);
+    pl->fn = fn;
+    pl->arg = arg;
+    pl->pending = pl->n - 1;
+    pl->gen++;
+    pthread_cond_broadcast(&pl->go);
+    pthread_mutex_unlock(&pl->m);
+    fn(arg, 0);
+    pthread_mutex_lock(&pl->m);
+    while (pl->pending > 0)
+        pthread_cond_wait(&pl->done, &pl->m);
+    pthread_mutex_unlock(&pl->m);
+}
+
+static gr_pool *pool_create(int n)
+{
+    gr_pool *pl = calloc(1, sizeof *pl);
+    if (!pl)
+        return NULL;
+    pthread_mutex_init(&pl->m, NULL);
+    pthread_cond_init(&pl->go, NULL);
+    pthread_cond_init(&pl->done, NULL);
+    pl->n = 1;
+    for (int w = 1; w < n; w++) {
+        start_arg *sa = malloc(sizeof *sa);
+        if (!sa)
+            break;
+        *sa = (start_arg){pl, w};
+        if (pthread_create(&pl->th[w], NULL, worker_main, sa)) {
+            free(sa);
+            break;
+        }
+        pl->n++;
+    }
+    return pl;
+}
+
+static void pool_destroy(gr_pool *pl)
+{
+    if (!pl)
+        return;
+    pthread_mutex_lock(&pl->m);
+    pl->quit = 1;
+    pthread_cond_broadcast(&pl->go);
+    pthread_mutex_unlock(&pl->m);
+    for (int w = 1; w < pl->n; w++)
+        pthread_join(pl->th[w], NULL);
+    pthread_mutex_destroy(&pl->m);
+    pthread_cond_destroy(&pl->go);
+    pthread_cond_destroy(&pl->done);
+    free(pl);
+}
+
+/* --threads / GRANITE_THREADS, else the cores this process may use */
 int gr_threads_default(int requested)
 {
     const char *env = getenv("GRANITE_THREADS");
     int n = requested > 0 ? requested : env && atoi(env) > 0 ? atoi(env) : 0;
-#ifdef _OPENMP
     if (n <= 0)
-        n = omp_get_max_threads();
-#else
-    n = 1;
-#endif
+        n = (int)sysconf(_SC_NPROCESSORS_ONLN);
     return n < 1 ? 1 : n > GR_MAX_THREADS ? GR_MAX_THREADS : n;
 }
 
@@ -47,6 +132,13 @@ int gr_workers_init(gr_sim *sim)
         gr_batch_bind(bb, sim->dim);
         sim->wbb[w] = bb;
     }
+    if (sim->nthreads > 1) {
+        sim->pool = pool_create(sim->nthreads);
+        sim->job = calloc(1, gr_pair_job_size());
+        if (!sim->pool || !sim->job)
+            return GR_ERR_NOMEM;
+        sim->nthreads = sim->pool->n;   /* as many as could be started */
+    }
     return GR_OK;
 }
 
@@ -58,9 +150,9 @@ int gr_workers_reserve(gr_sim *sim, size_t n)
     for (int w = 1; w < sim->nthreads; w++)
         for (int a = 0; a < 3; a++) {
             double *f = realloc(sim->wf[w][a], cap * sizeof(double));
-            double *t = realloc(sim->wt[w][a], cap * sizeof(double));
             if (f)
                 sim->wf[w][a] = f;
+            double *t = realloc(sim->wt[w][a], cap * sizeof(double));
             if (t)
                 sim->wt[w][a] = t;
             if (!f || !t)
@@ -72,6 +164,10 @@ int gr_workers_reserve(gr_sim *sim, size_t n)
 
 void gr_workers_free(gr_sim *sim)
 {
+    pool_destroy(sim->pool);
+    sim->pool = NULL;
+    free(sim->job);
+    sim->job = NULL;
     for (int w = 1; w < GR_MAX_THREADS; w++) {
         if (sim->wbb[w]) {
             free(sim->wbb[w]->hist);

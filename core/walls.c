@@ -43,22 +43,31 @@ static void apply_walls(emit_ctx *c, size_t n)
     gr_batch_buf *bb = sim->bb;
     gr_wall_stats *st = &c->w->stats;
     int dim = sim->dim, up = dim - 1;
+    /* the totals feed walls.csv, the figures and gr_sim_wall_stats: skipped in a run whose
+     * output asks for neither (core/output.c sets measure_walls) */
+    bool measure = sim->measure_walls;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k];
-        double F[3] = {0}, ftt = 0;
+        double F[3] = {0};
         for (int a = 0; a < dim; a++) {
             F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
             p->f[a][i] += F[a];
-            st->force[a] -= F[a];
-            ftt += bb->ft[a][k] * bb->tan_[a][k];
         }
-        st->contacts++;
-        st->fn += bb->fn[k];
-        st->ft -= ftt;
-        st->height = fmax(st->height, bb->cp[up][k] - c->w->floor_level);
-        /* z torque of the force on the wall about the moment point, at the contact point */
-        double rx = bb->cp[0][k] - sim->moment_point[0], ry = bb->cp[1][k] - sim->moment_point[1];
-        st->torque += rx * (-F[1]) - ry * (-F[0]);
+        if (measure) {
+            double ftt = 0;
+            for (int a = 0; a < dim; a++) {
+                st->force[a] -= F[a];
+                ftt += bb->ft[a][k] * bb->tan_[a][k];
+            }
+            st->contacts++;
+            st->fn += bb->fn[k];
+            st->ft -= ftt;
+            st->height = fmax(st->height, bb->cp[up][k] - c->w->floor_level);
+            /* z torque of the force on the wall about the moment point, at the contact point */
+            double rx = bb->cp[0][k] - sim->moment_point[0];
+            double ry = bb->cp[1][k] - sim->moment_point[1];
+            st->torque += rx * (-F[1]) - ry * (-F[0]);
+        }
         if (!p->rot)
             continue;
         const double nx = bb->nrm[0][k], ny = bb->nrm[1][k];

@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 typedef struct sbuf {
     char *s;
@@ -82,6 +83,23 @@ static inline double t_hertz_duration(double mstar, double rstar, double estar, 
 {
     double c = 0.8 * tgamma(0.4) * tgamma(0.5) / tgamma(0.9);
     return c * t_hertz_delta_max(mstar, rstar, estar, v) / v;
+}
+
+/* t_sim_open with a fixed number of worker threads (0: the default). Long physics runs pin
+ * one thread: under ctest -j on a loaded machine, OpenMP workers that wait for each other
+ * at every force pass made test_settle 14x dearer in CPU time than one thread. */
+static inline void t_sim_open_threads(t_sim *t, const char *text, int threads)
+{
+    gr_diag d = {0};
+    memset(t, 0, sizeof *t);
+    int rc = gr_registry_open(NULL, &t->reg, &d);
+    if (!rc)
+        rc = gr_scenario_load("test.cfg", text, NULL, 0, &t->sc, &d);
+    gr_run_options opt = {.progress = 0, .threads = threads};
+    if (!rc)
+        rc = gr_sim_create(t->sc, t->reg, &opt, &t->sim, &d);
+    if (rc)
+        fail_msg("scenario failed: %s", d.msg);
 }
 
 static inline void t_step(gr_sim *sim, long n)

@@ -144,7 +144,7 @@ static void gas_energy(void **state)
     sb_list(&b, "v", g.v, 3 * N_PARTICLES);
     sb_add(&b, "} );\ntime = { step = %.17e; };\n", dt);
     t_sim t;
-    t_sim_open(&t, b.s, NULL, 0);
+    t_sim_open_threads(&t, b.s, 1);   /* a dilute gas: the serial pass anyway */
     free(b.s);
     assert_int_equal(gr_sim_count(t.sim), N_PARTICLES);
     assert_false(gr_sim_has_field(t.sim, GR_FIELD_OMEGA));
@@ -173,9 +173,53 @@ static void gas_energy(void **state)
     t_sim_close(&t);
 }
 
+/* Free flight under gravity: velocity Verlet is exact for a constant force, so after n
+ * steps of gr_sim_step v = v0 + g t and x = x0 + v0 t + g t^2 / 2 to round-off, and
+ * kinetic plus potential energy stays put (TOL_EXACT 1e-12 relative; measured <= 5e-14).
+ * This needs the forces of the initial state for the first half-kick: a fresh simulation
+ * stepped through the embedding API (no gr_sim_run, so no stage start) used to kick with
+ * zero force first, leaving v = g (t - dt/2) for the rest of the flight (rel. error 2.5e-4
+ * in v_z here; fixed in gr_sim_step). */
+#define TOL_EXACT 1e-12
+static void free_fall(void **state)
+{
+    (void)state;
+    const double g = -9.81, z0 = 1.0, vz0 = 2.0, vx0 = 0.5, dt = 1e-4;
+    sbuf b = {0};
+    sb_add(&b, "dimension = 3;\ngravity = [0.0, 0.0, %.17e];\n", g);
+    sb_materials(&b, &soft, 1);
+    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
+    sb_add(&b, "particles = ( { generator = \"points\"; x = [0.0, 0.0, %.17e]; r = [1.0e-3]; "
+               "v = [%.17e, 0.0, %.17e]; } );\ntime = { step = %.17e; };\n", z0, vx0, vz0, dt);
+    t_sim t;
+    t_sim_open_threads(&t, b.s, 1);
+    free(b.s);
+    double e0 = gr_sim_kinetic_energy(t.sim) + gr_sim_potential_energy(t.sim);
+    const double *z = gr_sim_field(t.sim, GR_FIELD_POSITION, 2);
+    const double *x = gr_sim_field(t.sim, GR_FIELD_POSITION, 0);
+    const double *vz = gr_sim_field(t.sim, GR_FIELD_VELOCITY, 2);
+    double worst_v = 0, worst_z = 0, worst_e = 0;
+    for (int k = 1; k <= 1000; k++) {
+        t_step(t.sim, 1);
+        double tt = k * dt;
+        worst_v = fmax(worst_v, fabs(vz[0] - (vz0 + g * tt)) / fabs(vz0));
+        worst_z = fmax(worst_z, fabs(z[0] - (z0 + vz0 * tt + 0.5 * g * tt * tt)) / z0);
+        double e = gr_sim_kinetic_energy(t.sim) + gr_sim_potential_energy(t.sim);
+        worst_e = fmax(worst_e, fabs(e - e0) / e0);
+    }
+    t_close_rel("free fall: x after 0.1 s (m)", x[0], vx0 * 0.1, TOL_EXACT);
+    print_message("free fall, 1000 steps: largest rel. error of v_z %.2e, z %.2e, KE + PE "
+                  "%.2e\n", worst_v, worst_z, worst_e);
+    if (!(worst_v < TOL_EXACT && worst_z < TOL_EXACT && worst_e < TOL_EXACT))
+        fail_msg("free fall is not exact: v_z %.3g, z %.3g, energy %.3g", worst_v, worst_z,
+                 worst_e);
+    t_sim_close(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(free_fall),
         cmocka_unit_test(gas_energy),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

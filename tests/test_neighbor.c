@@ -71,7 +71,7 @@ static double max_travel(const gr_sim *sim, const double *x0)
 
 /* side: edge of the region the centres are drawn in; outliers: particles put 10 m away,
  * so the bounding box is huge and the cell grid has to coarsen */
-static void packing(int dim, double side, int outliers, uint64_t seed)
+static void packing(int dim, double side, int outliers, uint64_t seed, int threads)
 {
     rng_state = seed;
     size_t n = N_PARTICLES;
@@ -89,22 +89,24 @@ static void packing(int dim, double side, int outliers, uint64_t seed)
     sb_add(&b, "dimension = %d;\n", dim);
     sb_materials(&b, &jelly, 1);
     sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
+    /* overlaps of up to 11 small radii are the point here, not a numerical accident */
+    sb_add(&b, "guards = { check_every = 0; };\n");
     sb_add(&b, "particles = ( { generator = \"points\"; ");
     sb_list(&b, "x", x, n * (size_t)dim);
     sb_list(&b, "r", r, n);
     sb_list(&b, "v", v, n * (size_t)dim);
     sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
     t_sim t;
-    t_sim_open(&t, b.s, NULL, 0);
+    t_sim_open_threads(&t, b.s, threads);
     free(b.s);
     size_t min_seen = SIZE_MAX, max_seen = 0;
     for (int c = 0; c <= N_CHECKS; c++) {
         t_step(t.sim, c == 0 ? 1 : STEPS_BETWEEN);
         size_t got = gr_sim_contact_count(t.sim), want = brute_force_contacts(t.sim);
         if (c % 10 == 0)
-            print_message("%dD, %d outliers, step %ld: %zu pairs in contact (brute force "
-                          "%zu), largest travel %.2f mm\n", dim, outliers, gr_sim_steps(t.sim),
-                          got, want, 1e3 * max_travel(t.sim, x));
+            print_message("%dD, %d outliers, %d thread(s), step %ld: %zu pairs in contact "
+                          "(brute force %zu), largest travel %.2f mm\n", dim, outliers, threads,
+                          gr_sim_steps(t.sim), got, want, 1e3 * max_travel(t.sim, x));
         if (got != want)
             fail_msg("%dD step %ld: the simulation sees %zu contacts, brute force %zu", dim,
                      gr_sim_steps(t.sim), got, want);
@@ -122,30 +124,34 @@ static void packing(int dim, double side, int outliers, uint64_t seed)
     free(r);
 }
 
-/* region sizes give a dense, heavily overlapping packing (solid fraction ~0.4 in 3D,
- * ~0.5 in 2D, counting overlaps twice) */
+/* Region sizes give a dense, heavily overlapping packing (solid fraction ~0.4 in 3D,
+ * ~0.6 in 2D, counting overlaps twice): ~2000 contacts and, with the skin, more than the
+ * 4096 listed pairs above which two threads split the pair pass, so the runs with two
+ * threads check the contacts counted by the parallel pass too. */
 static void packing_3d(void **state)
 {
     (void)state;
-    packing(3, 0.018, 0, 1);
+    packing(3, 0.018, 0, 1, 1);
+    packing(3, 0.018, 0, 1, 2);
 }
 
 static void packing_2d(void **state)
 {
     (void)state;
-    packing(2, 0.068, 0, 2);
+    packing(2, 0.06, 0, 2, 1);
+    packing(2, 0.06, 0, 2, 2);
 }
 
 static void packing_3d_outliers(void **state)
 {
     (void)state;
-    packing(3, 0.018, 20, 3);
+    packing(3, 0.018, 20, 3, 1);
 }
 
 static void packing_2d_outliers(void **state)
 {
     (void)state;
-    packing(2, 0.068, 20, 4);
+    packing(2, 0.06, 20, 4, 1);
 }
 
 int main(void)

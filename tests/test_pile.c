@@ -37,11 +37,12 @@
 #define G 9.81
 #define REST 1e-5           /* of m g d, translational kinetic energy per grain */
 #define DURATION 5.0        /* s: model A heaps take up to ~4 s to come to rest */
-/* The stage's early stop: total kinetic energy per grain below 1e-7 m g d, in J with the
- * nominal mean mass (radius uniform in 4-6 mm: <r^3> = 130 mm^3) and diameter (10 mm).
- * 100 times below REST, because a spreading heap passes through brief lulls at ~REST
- * between avalanches; stopping at REST itself ended some runs at 1 s on a moving heap. */
-#define UNTIL_KE (1e-7 * 2500.0 * 4.0 / 3.0 * M_PI * 130e-9 * G * 0.01)
+/* The stage ends early once the total kinetic energy per grain is below 1e-6 m g d (in J
+ * with the nominal mean mass, radius uniform in 4-6 mm: <r^3> = 130 mm^3, and diameter
+ * 10 mm): ten times below REST, because a spreading heap passes through brief lulls near
+ * REST between avalanches (stopping at REST ended some 2D runs at 1 s on a moving heap). */
+#define UNTIL_KE (1e-6 * 2500.0 * 4.0 / 3.0 * M_PI * 130e-9 * G * 0.01)
+#define AFTER 1.0           /* s watched after rest */
 
 typedef struct pile_case {
     int dim;
@@ -199,6 +200,20 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* largest translational energy per grain (J) over the next `span` seconds */
+static double watch_ke(gr_sim *sim, double span)
+{
+    gr_diag d = {0};
+    long chunks = (long)(span / gr_sim_dt(sim) / 20.0);
+    double most = 0;
+    for (long k = 0; k < chunks; k++) {
+        if (gr_sim_step(sim, 20, &d))
+            fail_msg("step failed: %s", d.msg);
+        most = fmax(most, translational_ke(sim) / (double)gr_sim_count(sim));
+    }
+    return most;
+}
+
 /* runs one heap, asserts that it came to rest, returns its angle of repose (deg) */
 static double run_pile(const pile_case *pc)
 {
@@ -220,20 +235,31 @@ static double run_pile(const pile_case *pc)
     double t0 = now();
     if (gr_sim_run(sim, &d))
         fail_msg("%dD model %s mu_r = %g: run failed: %s", pc->dim, pc->law, pc->mu_r, d.msg);
-    double wall = now() - t0;
+    double wall = now() - t0, t_rest = gr_sim_time(sim);
+    long steps = gr_sim_steps(sim);
     double ket = translational_ke(sim) / (double)n / mgd;
     double ke = gr_sim_kinetic_energy(sim) / (double)n / mgd;
     double angle = repose_deg(sim);
-    print_message("%dD model %s mu_r = %.2f: %zu grains, ran %.2f s (%ld steps, %.1f s wall), "
-                  "at rest from %.2f s, KE per grain %.2g m g d (translational %.2g), angle of "
-                  "repose %.1f deg\n", pc->dim, pc->law, pc->mu_r, n, gr_sim_time(sim),
-                  gr_sim_steps(sim), wall, st.since, ke, ket, angle);
+    double after = watch_ke(sim, AFTER) / mgd;
+    print_message("%dD model %s mu_r = %.2f: %zu grains, quiet at %.2f s (%ld steps, %.1f s "
+                  "wall; translational KE below REST since %.2f s), KE per grain %.2g m g d "
+                  "(translational %.2g), angle of repose %.1f deg; over the next %g s the "
+                  "translational KE per grain peaks at %.2g m g d\n", pc->dim, pc->law,
+                  pc->mu_r, n, t_rest, steps, wall, st.since, ke, ket, angle, AFTER,
+                  after);
     gr_sim_destroy(sim);
     gr_scenario_free(sc);
     gr_registry_close(reg);
-    if (!(ket < REST))
+    if (!(t_rest < DURATION - 1e-3 && ket < REST))
         fail_msg("%dD model %s mu_r = %g: not at rest after %g s (translational KE per grain "
-                 "%g m g d, limit %g)", pc->dim, pc->law, pc->mu_r, DURATION, ket, REST);
+                 "%g m g d, limit %g)", pc->dim, pc->law, pc->mu_r, t_rest, ket, REST);
+    /* Model C holds a heap statically (its spring carries the load), so the heap must stay at
+     * rest. Clamped model A only slows a held grain to a creep of w = dt T / I (see
+     * test_rolling's incline case), so an A heap keeps creeping and now and then sheds a
+     * grain: printed above, not asserted. */
+    if (!strcmp(pc->law, "c") && !(after < REST))
+        fail_msg("%dD model c mu_r = %g: moved again after rest (%g m g d)", pc->dim, pc->mu_r,
+                 after);
     return angle;
 }
 

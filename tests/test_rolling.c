@@ -24,13 +24,16 @@
 #define MU 0.6      /* sliding friction: needs mu > (5/7) mu_r on the floor, > tan th on the
                      * incline; 0.6 leaves a wide margin for every case below */
 
-/* one sphere touching the floor at x = 0 under gravity (gx, gy); rolling is a slot text */
-static void open_sphere(t_sim *t, double gx, double gy, const char *rolling, double w0)
+/* one sphere touching the floor at x = 0 under gravity (gx, gy), spin w0 about z; rolling is
+ * a slot text. 3D: the same scene with z added (gravity and spin keep their axes). */
+static void open_sphere_dim(t_sim *t, int dim, double gx, double gy, const char *rolling,
+                            double w0)
 {
     char text[2048];
+    int d3 = dim == 3;
     snprintf(text, sizeof text,
-             "dimension = 2;\n"
-             "gravity = [%#.17g, %#.17g];\n"
+             "dimension = %d;\n"
+             "gravity = [%#.17g, %#.17g%s];\n"
              "materials = ( { name = \"m\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
              "contact = {\n"
              "  normal = { law = \"hertz\"; };\n"
@@ -38,13 +41,19 @@ static void open_sphere(t_sim *t, double gx, double gy, const char *rolling, dou
              "  tangential = { law = \"coulomb\"; mu = %g; };\n"
              "  %s\n"
              "};\n"
-             "walls = ( { name = \"floor\"; law = \"wall\"; point = [0.0, 0.0];"
-             " normal = [0.0, 1.0]; } );\n"
-             "particles = ( { generator = \"points\"; x = [0.0, %.17g]; r = [%.17g];"
-             " w = [%#.17g]; } );\n"
+             "walls = ( { name = \"floor\"; law = \"wall\"; point = [0.0, 0.0%s];"
+             " normal = [0.0, 1.0%s]; } );\n"
+             "particles = ( { generator = \"points\"; x = [0.0, %.17g%s]; r = [%.17g];"
+             " w = [%s%#.17g]; } );\n"
              "time = { step = \"auto\"; fraction = 0.2; duration = 1.0; };\n",
-             gx, gy, MU, rolling, R, R, w0);
+             dim, gx, gy, d3 ? ", 0.0" : "", MU, rolling, d3 ? ", 0.0" : "",
+             d3 ? ", 0.0" : "", R, d3 ? ", 0.0" : "", R, d3 ? "0.0, 0.0, " : "", w0);
     t_sim_open(t, text, NULL, 0);
+}
+
+static void open_sphere(t_sim *t, double gx, double gy, const char *rolling, double w0)
+{
+    open_sphere_dim(t, 2, gx, gy, rolling, w0);
 }
 
 static long steps_for(const gr_sim *sim, double t)
@@ -97,20 +106,28 @@ static double fit_accel(gr_sim *sim, double t0, double t1)
     return (m * stv - st * sv) / (m * stt - st * st);
 }
 
-static void floor_deceleration_model_a(void **state)
+static void floor_deceleration(int dim)
 {
-    (void)state;
     const double mu_r = 0.1, v0 = 0.5;
     t_sim t;
-    open_sphere(&t, 0.0, -G, "rolling = { law = \"a\"; mu_r = 0.1; };", 0.0);
+    open_sphere_dim(&t, dim, 0.0, -G, "rolling = { law = \"a\"; mu_r = 0.1; };", 0.0);
     settle_and_launch(t.sim, v0);
     /* v0 / a = 0.71 s to stop: fit well inside the rolling phase */
     double a = fit_accel(t.sim, 0.05, 0.45);
-    /* 1%: the lever arm R - delta (delta/R ~ 2e-3 here) shifts the deceleration by ~0.1%,
-     * and the normal-force ripple averages out in the fit; 1% is the brief's tolerance */
-    t_close_rel("model A deceleration on a level floor (m/s^2)", -a, 5.0 / 7.0 * mu_r * G,
-                0.01);
+    /* 1%: the lever arm R - delta (delta/R ~ 3e-3 here) raises the deceleration by ~0.1%
+     * over the textbook value, and the normal-force ripple averages out in the fit */
+    char what[96];
+    snprintf(what, sizeof what, "%dD model A deceleration on a level floor (m/s^2)", dim);
+    t_close_rel(what, -a, 5.0 / 7.0 * mu_r * G, 0.01);
     t_sim_close(&t);
+}
+
+/* 2D, and 3D where the law first removes the twisting part (here none) of the spin */
+static void floor_deceleration_model_a(void **state)
+{
+    (void)state;
+    floor_deceleration(2);
+    floor_deceleration(3);
 }
 
 static void floor_no_rolling_law_keeps_speed(void **state)
@@ -121,8 +138,10 @@ static void floor_no_rolling_law_keeps_speed(void **state)
     open_sphere(&t, 0.0, -G, "", 0.0);
     settle_and_launch(t.sim, v0);
     run_for(t.sim, 1.0);
-    /* 0.1%: without a rolling law nothing dissipates in pure rolling; what is left is the
-     * tangential spring's small oscillation about zero */
+    /* 0.1% (the brief's bound): launched with the exact no-slip spin, the contact point
+     * stands still, so friction never acts and nothing can dissipate (measured: exact).
+     * Launched with w = -v/R instead, the slip delta/R v is taken up by the friction spring
+     * and the speed drops by 0.16%: the test would see that. */
     t_close_rel("speed after 1 s without a rolling law (m/s)", vx(t.sim), v0, 1e-3);
     t_sim_close(&t);
 }

@@ -13,15 +13,21 @@
  * kept bouncing on the floor as a whole (centre of mass at +-3 cm/s, floor load +-20 %,
  * kinetic energy halving only every ~0.5 s); ~100 grains wide and ~20 layers high it comes
  * to rest within a second. The tangential dashpot damps the rocking of sticking contacts,
- * which friction alone never dissipates (without it the 3D pile kept ~3e-10 J per grain).
+ * which friction alone never dissipates (without it a narrower 3D pile kept ringing at
+ * ~3e-10 J per grain).
  *
  * Rest: the kinetic energy per grain stays below KE_REST over a whole window of REST_WINDOW
  * steps (0.1 s, longer than the slowest mode's period, ~0.05 s: a single low reading can be
  * the turning point of an oscillation). KE_REST is the energy of a grain of the mean mass at
- * V_REST = 0.3 mm/s, ~1e-5 of the energy one grain gains falling one radius. Then the centre
- * of mass no longer accelerates and the floor's force must equal sum m g; what is left is
- * M a_cm of the residual motion. TOL_WEIGHT is the brief's 0.5 %; the measured numbers are
- * printed. */
+ * V_REST = 1 mm/s, 2.5e-5 of the energy m g r one grain gains falling one radius. (It cannot
+ * be much lower: with no rolling resistance a few grains keep rolling, and the 3D pile
+ * levelled off at ~6e-12 J per grain, 0.4 mm/s.)
+ *
+ * Load: at rest the floor's force balances sum m g, up to M a_cm of the residual motion.
+ * The instantaneous load still swings with the residual vibration (measured +0.7 % in 2D
+ * at the end of the window), so the load compared is its mean over the quiet window, for
+ * which the momentum balance is exact (see check_loads). TOL_WEIGHT is the brief's 0.5 %;
+ * measured: 1.3e-4 (2D) and 6.7e-5 (3D). */
 #include "t_scene.h"
 
 #include <string.h>
@@ -120,8 +126,9 @@ typedef struct window {
  * with the residual vibration (measured: +0.7 % in 2D at 1 mm/s), but their mean over the
  * window obeys the momentum balance exactly: with frictionless side walls and pair forces
  * that cancel, velocity Verlet gives P_end - P_start = dt sum_trapezoid (load - W), so
- * mean load - W = dP / T (asserted to 1e-9 W: force bookkeeping, action = reaction), and
- * dP / T, the residual mean acceleration, is what keeps the mean from W. */
+ * mean load - W = dP / T. That is asserted to 1e-9 W (measured 4e-15): the wall's totals
+ * are the forces the grains felt, and every pair force has its reaction. dP / T, the
+ * residual mean acceleration, is then all that keeps the mean from W. */
 static void check_loads(const gr_sim *sim, const window *w, double weight, double last)
 {
     int dim = gr_sim_dim(sim), up = dim - 1;
@@ -129,7 +136,8 @@ static void check_loads(const gr_sim *sim, const window *w, double weight, doubl
     double mean = (w->load_sum - 0.5 * last) / (double)w->steps;
     double dp_t = (momentum_up(sim) - w->p0) / T;
     print_message("%dD: floor load now %.6f N, mean over the window %.6f N, weight %.6f N, "
-                  "dP/T %.3e N\n", dim, last, mean, weight, dp_t);
+                  "dP/T %.3e N, balance residual %.2e W\n", dim, last, mean, weight, dp_t,
+                  fabs(mean - weight - dp_t) / weight);
     if (!(fabs(mean - weight - dp_t) <= 1e-9 * weight))
         fail_msg("%dD: momentum balance broken: mean load - W = %.9e N but dP/T = %.9e N", dim,
                  mean - weight, dp_t);
@@ -155,7 +163,7 @@ static void settle(const box *bx)
     int dim = bx->dim;
     char *text = scene(bx);
     t_sim t;
-    t_sim_open(&t, text, NULL, 0);
+    t_sim_open_threads(&t, text, 1);   /* see t_scene.h */
     free(text);
     gr_sim *sim = t.sim;
     size_t n = gr_sim_count(sim);

@@ -4,6 +4,7 @@
 #define GRANITE_GRANITE_H
 
 #include <granite/plugin.h>
+#include <signal.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -62,13 +63,23 @@ typedef struct gr_run_options {
      * observables over the whole run while the core keeps the stage logic (granite ab) */
     void (*on_step)(const gr_sim *sim, void *user);
     void *user;
+    /* NULL, or a flag a signal handler sets (to the signal's number): gr_sim_run finishes
+     * the step, writes out_dir/checkpoint.ckpt and returns GR_ERR_INTERRUPTED */
+    volatile sig_atomic_t *stop;
 } gr_run_options;
 
 int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, gr_sim **out,
                   gr_diag *d);
 void gr_sim_destroy(gr_sim *sim);
-/* run every stage to its end */
+/* run every stage to its end (or, after gr_sim_resume, from where the checkpoint was
+ * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every
+ * seconds of simulated time (default a tenth of each stage), at the end, and on *stop. */
 int gr_sim_run(gr_sim *sim, gr_diag *d);
+/* load a checkpoint gr_sim_run wrote for this scenario; the next gr_sim_run continues it
+ * (walls.csv appended from where the checkpoint left it, frame numbering continued) and
+ * gives the same result, bit for bit, as the run that was never stopped (same threads).
+ * A truncated, corrupt or foreign file is refused and the simulation left untouched. */
+int gr_sim_resume(gr_sim *sim, const char *path, gr_diag *d);
 /* advance nsteps steps of the current stage */
 int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d);
 /* write the plugin chain, fields and passes to f (what `granite check` prints) */

@@ -1,6 +1,7 @@
 /* Coulomb friction with a history spring (Cundall-Strack), optionally Mindlin-stiffened.
  *
- * The per-contact state is the tangential spring elongation s (3 doubles; 2 used in 2D)
+ * The per-contact state is the tangential spring elongation s (3 doubles in 3D; in 2D one
+ * signed length along the in-plane tangent)
  * and, for Mindlin contacts, the stiffness of the previous step. Each step:
  *   0. (Mindlin) if kt has grown since the last step, scale s by kt_old / kt so that the
  *      force kt s does not change (see "Loading" below);
@@ -230,7 +231,10 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
     }
 }
 
-/* 2D: axis 2 arrays are NULL; s[2] stays zero because nv[2] and v[2] are. */
+/* 2D: the tangent of a contact in the plane is t = z x n = (-n_y, n_x), so the spring is
+ * one signed length along t (state[0]); it needs no rotation as the contact turns, which
+ * saves the two square roots and divisions of the 3D projection. The slip update divides
+ * only for the contacts that slide. */
 static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
 {
     const size_t n = b->n;
@@ -240,13 +244,24 @@ static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
     const double *restrict fn = b->fn;
     double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1];
     for (size_t k = 0; k < n; k++) {
-        double nv[3] = {n0[k], n1[k], 0.0}, v[3] = {v0[k], v1[k], 0.0}, f[3];
         double *st = slot(b, k), kt = stiffness(c, b, k, mindlin);
-        if (mindlin)
-            keep_force_on_loading(st, kt);
-        slide(st, nv, v, kt, mu * fabs(fn[k]), gt, dt, f);
-        f0[k] = f[0];
-        f1[k] = f[1];
+        if (mindlin) {   /* step 0 on the scalar spring */
+            double kp = st[3];
+            if (kt > kp && kp > 0.0)
+                st[0] *= kp / kt;
+            st[3] = kt;
+        }
+        double tx = -n1[k], ty = n0[k];
+        double vts = v0[k] * tx + v1[k] * ty;
+        double sp = st[0] + vts * dt;
+        double f = -kt * sp - gt * vts, cap = mu * fabs(fn[k]);
+        if (fabs(f) > cap) {
+            f = copysign(cap, f);
+            sp = kt > 0.0 ? -(f + gt * vts) / kt : 0.0;
+        }
+        st[0] = sp;
+        f0[k] = f * tx;
+        f1[k] = f * ty;
     }
 }
 
@@ -269,7 +284,7 @@ static const gr_plugin plugin = {
     GR_PLUGIN_HEADER,
     GR_KIND_TANGENTIAL,
     "coulomb",
-    "1.0",
+    "1.1",
     "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot",
     spec,
     4 * sizeof(double),   /* s, and the last kt of a Mindlin contact */

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# granite against LIGGGHTS and LAMMPS on the paper's scene (docs/performance.md, "Against
+# LIGGGHTS and LAMMPS"): the belt stage at E = 10 GPa, dt = 1e-6 s, from one fixed packing
+# (packing.csv.gz, made by prepare.sh), one core each, output off.
+#
+#   bench/peers/run.sh            # 3 interleaved rounds of 10 000 steps (~6-9 min on 2 cores)
+#   RUNS=5 STEPS=2000 bench/peers/run.sh
+#
+# Environment: GRANITE (default build/granite), RUNS (3), STEPS (10000), CODES ("granite
+# liggghts lammps"), THREADS (granite's --threads, 1), WORK (a temporary folder, kept).
+# On a busy machine the wall time is mostly waiting for a core: then read the "cpu" columns
+# (user + sys, minus the 0-step run's), which a waiting process does not accumulate.
+# Each round runs every code once, in turn, so load that comes and goes hits all of them.
+# Per run: wall, user and sys seconds and peak RSS (GNU time). Also, once per code: the same scene
+# with 0 steps (set-up: reading, first neighbour list and forces), subtracted from the wall
+# time for the "loop" rate, and a one-grain run whose peak RSS is the code's fixed memory,
+# subtracted before dividing by N for the memory per particle.
+# Needs bench/peers/install.sh (lammps, liggghts, GNU time) and python3.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+granite=${GRANITE:-$root/build/granite}
+runs=${RUNS:-3}
+steps=${STEPS:-10000}
+codes=${CODES:-granite liggghts lammps}
+threads=${THREADS:-1}
+work=${WORK:-$(mktemp -d /tmp/granite-peers.XXXXXX)}
+mkdir -p "$work"
+export OMP_NUM_THREADS=1
+TIME=/usr/bin/time
+
+die() { echo "run.sh: $*" >&2; exit 1; }
+[ -x "$TIME" ] || die "no GNU time at $TIME (bench/peers/install.sh)"
+for c in $codes; do
+    case $c in
+    granite) [ -x "$granite" ] || die "no granite binary at $granite (build first or set GRANITE)" ;;
+    liggghts) command -v liggghts >/dev/null || die "no liggghts (bench/peers/install.sh)" ;;
+    lammps) command -v lmp >/dev/null || die "no lmp (bench/peers/install.sh)" ;;
+    *) die "unknown code '$c' in CODES" ;;
+    esac
+done
+
+# The scene: the committed packing, and a one-grain scene for the memory baseline.
+gzip -dc "$here/packing.csv.gz" > "$work/packing.csv"
+python3 "$here/make_packing.py" "$work/packing.csv" "$work/scene" >/dev/null
+printf 'x,y,r\n0.0,0.003,0.003\n' > "$work/one.csv"
+python3 "$here/make_packing.py" "$work/one.csv" "$work/one" >/dev/null
+. "$work/scene/packing.env"
+n=$N
+
+# run_one CODE SCENE_DIR STEPS TAG: one timed run; appends "code tag steps wall user rss_kb"
+run_one() {
+    local code=$1 dir=$2 s=$3 tag=$4 log=$work/$1_$4.log
+    local xlo xhi
+    xlo=$(. "$dir/packing.env"; echo "$XLO")
+    xhi=$(. "$dir/packing.env"; echo "$XHI")
+    local dur
+    dur=$(python3 -c "print(repr($s * 1e-6))")
+    case $code in
+    granite)
+        cmd=("$granite" run "$here/granite_belt.cfg" --quiet --threads "$threads"
+             --set "particles.[0].path=$dir/packing.csv" --set "stages.[0].duration=$dur"
+             --set "walls.AB.point=[$xlo,0.0]" --set "walls.CD.point=[$xhi,0.0]"
+             -o "$work/out_granite") ;;
+    liggghts)
+        cmd=(liggghts -nocite -log none -in "$here/in.liggghts" -var data "$dir/data.liggghts"
+             -var steps "$s" -var xlo "$xlo" -var xhi "$xhi") ;;
+    lammps)
+        cmd=(lmp -nocite -log none -in "$here/in.lammps" -var data "$dir/data.lammps"
+             -var steps "$s" -var xlo "$xlo" -var xhi "$xhi") ;;
+    esac
+    if ! (cd "$work" && "$TIME" -f '%e %U %S %M' -o "$work/time.txt" "${cmd[@]}" > "$log" 2>&1); then
+        tail -5 "$log" >&2
+        die "$code ($tag) failed; log: $log"
+    fi
+    if [ "$code" != granite ] && ! grep -aq '^Loop time' "$log"; then
+        die "$code ($tag) ran no loop; log: $log"
+    fi
+    read -r wall user sys rss < <(tail -1 "$work/time.txt")
+    echo "$code $tag $s $wall $user $sys $rss" >> "$work/results.txt"
+    printf '  %-9s %-6s %6d steps  wall %7.2f s  user %7.2f s  sys %5.2f s  peak RSS %7.1f MiB\n' \
+        "$code" "$tag" "$s" "$wall" "$user" "$sys" "$(awk -v k="$rss" 'BEGIN { print k / 1024 }')"
+}
+
+: > "$work/results.txt"
+echo "run.sh: N = $n particles, $steps steps, $runs rounds, granite --threads $threads; work $work"
+echo "run.sh: load before: $(uptime | sed 's/.*load average/load average/')"
+echo "run.sh: $(lmp -h 2>/dev/null | grep -m1 'Large-scale' | sed 's/ *$//' || true)"
+echo "run.sh: $({ liggghts -h 2>/dev/null || true; } | grep -m1 'Version' || true)"
+echo "run.sh: granite $("$granite" --version 2>/dev/null || echo '?')"
+for c in $codes; do
+    run_one "$c" "$work/one" 0 one
+    run_one "$c" "$work/scene" 0 setup
+done
+for r in $(seq 1 "$runs"); do
+    for c in $codes; do
+        run_one "$c" "$work/scene" "$steps" "run$r"
+    done
+done
+echo "run.sh: load after: $(uptime | sed 's/.*load average/load average/')"
+python3 "$here/summary.py" "$work/results.txt" "$n"

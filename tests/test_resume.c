@@ -1,0 +1,329 @@
+/* Checkpoint and restart through the CLI. A run killed with SIGKILL part-way (after it has
+ * written a few periodic checkpoints, so walls.csv and the frames have gone on past the last
+ * one) and continued with `granite run --resume DIR` ends with exactly the files of the run
+ * that was never stopped: walls.csv, every particles_NNNNN.vtu, particles.pvd and the final
+ * checkpoint, byte for byte. The comparison is exact, not a tolerance: the resumed run must
+ * rebuild the same neighbour list, history and clocks, so any difference is a bug. SIGINT
+ * and SIGTERM finish the step, save a checkpoint and exit with 130 and 143. Both runs use
+ * the same worker count (GRANITE_THREADS=2), which is what makes them comparable. */
+#include "support.h"
+
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+/* A reduced belt scene: packing with the belts still, then loading; contact history in
+ * every slot (coulomb spring, rolling), per-stage wall overrides, deletion above a height,
+ * a cached stage, and output and checkpoints every 0.02 s. About 2 s of CPU. */
+static const char *SCENE =
+    "dimension = 2;\n"
+    "gravity = [0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; };\n"
+    "  tangential = { law = \"coulomb\"; mu = 0.5774; }; rolling = { law = \"a\"; mu_r = 0.3; };"
+    " };\n"
+    "walls = (\n"
+    "  { name = \"AB\"; law = \"belt\"; point = [-0.05, 0.0]; normal = [1.0, 0.0]; speed = 0.05; },\n"
+    "  { name = \"BC\"; law = \"belt\"; point = [0.0, 0.0]; normal = [0.0, 1.0]; speed = 0.05;\n"
+    "    measure_length = 0.1; },\n"
+    "  { name = \"CD\"; law = \"belt\"; point = [0.05, 0.0]; normal = [-1.0, 0.0]; speed = 0.05; }\n"
+    ");\n"
+    "particles = ( { generator = \"random\"; count = 300; min = [-0.05, 0.0]; max = [0.05, 0.2];\n"
+    "  radius = [0.002, 0.003]; seed = 7; material = \"glass\"; } );\n"
+    "time = { step = \"auto\"; fraction = 0.2; };\n"
+    "output = { every = 0.02; checkpoint_every = 0.02; figures = false; };\n"
+    "stages = (\n"
+    "  { name = \"packing\"; duration = 0.3; delete_above = 0.06; layers = 4; cache = true;\n"
+    "    walls = { AB = { speed = 0.0; }; BC = { speed = 0.0; }; CD = { speed = 0.0; }; }; },\n"
+    "  { name = \"loading\"; duration = 0.2; }\n"
+    ");\n";
+
+static const char *scene_path(void)
+{
+    static char path[600];
+    if (!path[0])
+        snprintf(path, sizeof path, "%s", t_write("resume.cfg", SCENE));
+    return path;
+}
+
+/* one temporary folder for the whole test (t_tmpdir makes a new one per call) */
+static const char *base(void)
+{
+    static char dir[300];
+    if (!dir[0])
+        snprintf(dir, sizeof dir, "%s", t_tmpdir());
+    return dir;
+}
+
+static char env_buf[800];
+
+static const char *run_env(void)
+{
+    snprintf(env_buf, sizeof env_buf, "GRANITE_THREADS=2 GRANITE_NO_CACHE=1 "
+             "GRANITE_CACHE_DIR=%s/cache", base());
+    return env_buf;
+}
+
+/* the uninterrupted run, once */
+static const char *reference(void)
+{
+    static char dir[400];
+    if (dir[0])
+        return dir;
+    snprintf(dir, sizeof dir, "%s/full", base());
+    char args[1200], *out;
+    snprintf(args, sizeof args, "run %s -o %s -q", scene_path(), dir);
+    int rc = t_cli(run_env(), args, &out);
+    if (rc)
+        fail_msg("uninterrupted run failed (%d):\n%s", rc, out);
+    free(out);
+    return dir;
+}
+
+/* `granite run SCENE -o dir -q` as a child, for signals */
+static pid_t spawn_run(const char *dir)
+{
+    char log[600];
+    snprintf(log, sizeof log, "%s.log", dir);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        setenv("GRANITE_THREADS", "2", 1);
+        setenv("GRANITE_NO_CACHE", "1", 1);
+        char cache[400];
+        snprintf(cache, sizeof cache, "%s/cache", base());
+        setenv("GRANITE_CACHE_DIR", cache, 1);
+        setenv("GRANITE_PLUGIN_PATH", "", 1);
+        setenv("LTDL_LIBRARY_PATH", "", 1);
+        FILE *f = freopen(log, "w", stderr);
+        (void)f;
+        execl(GR_CLI, "granite", "run", scene_path(), "-o", dir, "-q", (char *)NULL);
+        _exit(127);
+    }
+    return pid;
+}
+
+static void sleep_ms(long ms)
+{
+    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
+    nanosleep(&ts, NULL);
+}
+
+/* the simulated time a checkpoint holds (the header's time field, after the 8-byte magic
+ * and 40 bytes of counts; see docs/stability.md), or -1 while there is none */
+static double checkpoint_time(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    double t = -1;
+    if (!f)
+        return -1;
+    if (fseek(f, 48, SEEK_SET) || fread(&t, sizeof t, 1, f) != 1)
+        t = -1;
+    fclose(f);
+    return t;
+}
+
+/* wait until the run has saved a checkpoint at t >= t_min (renamed into place, so a read
+ * sees a whole file) */
+static void wait_checkpoint(const char *dir, pid_t pid, double t_min)
+{
+    char path[600];
+    snprintf(path, sizeof path, "%s/checkpoint.ckpt", dir);
+    double t = -1;
+    for (int k = 0; k < 60000 && t < t_min; k++) {
+        int status;
+        if (waitpid(pid, &status, WNOHANG) == pid)
+            fail_msg("the run ended (status %d) before a checkpoint at t >= %g s", status,
+                     t_min);
+        sleep_ms(2);
+        t = checkpoint_time(path);
+    }
+    if (t < t_min)
+        fail_msg("no checkpoint at t >= %g s appeared in %s", t_min, path);
+    print_message("checkpoint at t = %g s in %s\n", t, dir);
+}
+
+static int file_size(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) ? -1 : (int)st.st_size;
+}
+
+static void same_file(const char *a_dir, const char *b_dir, const char *name)
+{
+    char pa[700], pb[700];
+    snprintf(pa, sizeof pa, "%s/%s", a_dir, name);
+    snprintf(pb, sizeof pb, "%s/%s", b_dir, name);
+    int na = file_size(pa), nb = file_size(pb);
+    if (na < 0 || nb < 0)
+        fail_msg("%s missing (%d, %d bytes)", name, na, nb);
+    char *a = t_read(pa), *b = t_read(pb);
+    if (na != nb || memcmp(a, b, (size_t)na) != 0)
+        fail_msg("%s differs between the uninterrupted and the resumed run (%d vs %d bytes)",
+                 name, na, nb);
+    free(a);
+    free(b);
+}
+
+/* every output of the resumed run equals the uninterrupted run's */
+static void same_outputs(const char *a_dir, const char *b_dir)
+{
+    same_file(a_dir, b_dir, "walls.csv");
+    same_file(a_dir, b_dir, "particles.pvd");
+    same_file(a_dir, b_dir, "checkpoint.ckpt");
+    int frames = 0;
+    for (;; frames++) {
+        char name[64], pa[700], pb[700];
+        snprintf(name, sizeof name, "particles_%05d.vtu", frames);
+        snprintf(pa, sizeof pa, "%s/%s", a_dir, name);
+        snprintf(pb, sizeof pb, "%s/%s", b_dir, name);
+        if (file_size(pa) < 0) {
+            if (file_size(pb) >= 0)
+                fail_msg("the resumed run wrote an extra frame %s", name);
+            break;
+        }
+        same_file(a_dir, b_dir, name);
+    }
+    char csv[700];
+    snprintf(csv, sizeof csv, "%s/walls.csv", a_dir);
+    print_message("identical: walls.csv (%d bytes), particles.pvd, checkpoint.ckpt and %d "
+                  "frames\n", file_size(csv), frames);
+    assert_true(frames > 20);
+}
+
+static void resume(const char *dir)
+{
+    char args[800], *out;
+    snprintf(args, sizeof args, "run --resume %s -q", dir);
+    int rc = t_cli(run_env(), args, &out);
+    if (rc)
+        fail_msg("resume failed (%d):\n%s", rc, out);
+    assert_non_null(strstr(out, "resuming from"));
+    free(out);
+}
+
+static void kill9_then_resume(void **state)
+{
+    (void)state;
+    const char *full = reference();
+    char dir[400], csv[500], csv_full[500];
+    snprintf(dir, sizeof dir, "%s/killed", base());
+    snprintf(csv_full, sizeof csv_full, "%s/walls.csv", full);
+    pid_t pid = spawn_run(dir);
+    wait_checkpoint(dir, pid, 0.06);
+    sleep_ms(150);   /* let it write output rows past the checkpoint: they must not repeat */
+    kill(pid, SIGKILL);
+    int status;
+    waitpid(pid, &status, 0);
+    if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGKILL)
+        fail_msg("the run was not killed mid-way (status %d)", status);
+    snprintf(csv, sizeof csv, "%s/walls.csv", dir);
+    print_message("killed with walls.csv at %d bytes (the whole run writes %d)\n",
+                  file_size(csv), file_size(csv_full));
+    resume(dir);
+    same_outputs(full, dir);
+}
+
+static void signal_then_resume(int sig, int want_rc)
+{
+    const char *full = reference();
+    char dir[400], log[500];
+    snprintf(dir, sizeof dir, "%s/sig%d", base(), sig);
+    pid_t pid = spawn_run(dir);
+    wait_checkpoint(dir, pid, 0.04);
+    kill(pid, sig);
+    int status;
+    waitpid(pid, &status, 0);
+    snprintf(log, sizeof log, "%s.log", dir);
+    char *text = t_read(log);
+    print_message("signal %d: exit status %d, said: %s", sig,
+                  WIFEXITED(status) ? WEXITSTATUS(status) : -1, text);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), want_rc);
+    assert_non_null(strstr(text, "interrupted"));
+    assert_non_null(strstr(text, "--resume"));
+    free(text);
+    resume(dir);
+    same_outputs(full, dir);
+}
+
+static void sigint_saves_and_exits_130(void **state)
+{
+    (void)state;
+    signal_then_resume(SIGINT, 130);
+}
+
+static void sigterm_saves_and_exits_143(void **state)
+{
+    (void)state;
+    signal_then_resume(SIGTERM, 143);
+}
+
+/* a finished run resumes to nothing: exit 0, no file changes */
+static void resume_finished_run_is_noop(void **state)
+{
+    (void)state;
+    const char *full = reference();
+    char copy[400], cmd[1200];
+    snprintf(copy, sizeof copy, "%s/again", base());
+    snprintf(cmd, sizeof cmd, "cp -r %s %s", full, copy);
+    assert_int_equal(system(cmd), 0);
+    resume(copy);
+    same_outputs(full, copy);
+}
+
+/* refusals: a corrupt checkpoint, a folder that is no run, extra arguments */
+static void resume_refusals(void **state)
+{
+    (void)state;
+    const char *full = reference();
+    char copy[400], cmd[1200], args[1400], path[600], *out;
+    snprintf(copy, sizeof copy, "%s/corrupt", base());
+    snprintf(cmd, sizeof cmd, "cp -r %s %s", full, copy);
+    assert_int_equal(system(cmd), 0);
+    snprintf(path, sizeof path, "%s/checkpoint.ckpt", copy);
+    FILE *f = fopen(path, "r+b");
+    assert_non_null(f);
+    fseek(f, 200, SEEK_SET);
+    int c = fgetc(f);
+    fseek(f, 200, SEEK_SET);
+    fputc(c ^ 0x10, f);
+    fclose(f);
+    snprintf(args, sizeof args, "run --resume %s -q", copy);
+    int rc = t_cli(run_env(), args, &out);
+    print_message("corrupt checkpoint: exit %d: %s", rc, out);
+    assert_int_equal(rc, 3);
+    assert_non_null(strstr(out, "checksum mismatch"));
+    free(out);
+    same_file(full, copy, "walls.csv");   /* refused before the output was touched */
+
+    snprintf(args, sizeof args, "run --resume %s/nothing-here", base());
+    rc = t_cli(run_env(), args, &out);
+    print_message("no run folder: exit %d: %s", rc, out);
+    assert_int_equal(rc, 5);
+    assert_non_null(strstr(out, "run.args"));
+    free(out);
+
+    snprintf(args, sizeof args, "run %s --resume %s", scene_path(), copy);
+    rc = t_cli(run_env(), args, &out);
+    assert_int_equal(rc, 2);
+    free(out);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(kill9_then_resume),
+        cmocka_unit_test(sigint_saves_and_exits_130),
+        cmocka_unit_test(sigterm_saves_and_exits_143),
+        cmocka_unit_test(resume_finished_run_is_noop),
+        cmocka_unit_test(resume_refusals),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
