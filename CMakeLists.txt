@@ -10,6 +10,7 @@ endif()
 
 option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRANITE_TESTS "Build the test suite" ON)
+option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no dlopen; for bench/plugin_abi)" OFF)
 
 # -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls
 add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno)

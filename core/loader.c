@@ -263,6 +263,31 @@ static const char *bundled_dir(char *buf, size_t n)
     return GR_PLUGIN_INSTALL_DIR;
 }
 
+#ifdef GR_BUILTIN_PLUGINS
+struct gr_builtin {
+    gr_plugin_query_fn q;
+    const char *file;
+};
+extern const struct gr_builtin gr_builtin_table[];
+
+/* the bundled plugins compiled in: validated and indexed like loaded ones */
+static int load_builtin(gr_registry *reg, gr_diag *d)
+{
+    for (const struct gr_builtin *b = gr_builtin_table; b->q; b++)
+        for (uint32_t k = 0; k < 1024; k++) {
+            const gr_plugin *p = b->q(k);
+            if (!p)
+                break;
+            int rc = check_desc(p, b->file, d);
+            if (!rc)
+                rc = add_entry(reg, p, b->file, d);
+            if (rc)
+                return rc;
+        }
+    return GR_OK;
+}
+#endif
+
 int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d)
 {
     *out = NULL;
@@ -272,7 +297,13 @@ int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d)
     if (!reg)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     char dir[PATH_MAX];
+#ifdef GR_BUILTIN_PLUGINS
+    int rc = load_builtin(reg, d);
+    (void)bundled_dir;   /* the bundled folder would hold the same plugins a second time */
+    (void)dir;
+#else
     int rc = scan_list(reg, bundled_dir(dir, sizeof dir), d);
+#endif
     if (!rc)
         rc = scan_list(reg, getenv("GRANITE_PLUGIN_PATH"), d);
     if (!rc)

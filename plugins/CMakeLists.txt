@@ -21,3 +21,30 @@ foreach(src ${GR_CONTACT_SOURCES} ${GR_ROLLING_SOURCES} ${GR_BOUNDARY_SOURCES})
   # GSL is there for plugins that solve for a coefficient at create time (tsuji)
   gr_add_plugin(${room}_${stem} ${src} ${GSL_LIB} ${GSLCBLAS_LIB})
 endforeach()
+
+# GRANITE_BUILTIN_PLUGINS: the same sources compiled into libgranite and registered without
+# dlopen, to measure what the shared-object boundary costs (bench/plugin_abi). Each file's
+# query function is renamed so that they can share one library.
+if(GRANITE_BUILTIN_PLUGINS)
+  set(GR_BUILTIN_DECLS "")
+  set(GR_BUILTIN_ROWS "")
+  foreach(src ${GR_CONTACT_SOURCES} ${GR_ROLLING_SOURCES} ${GR_BOUNDARY_SOURCES})
+    get_filename_component(stem ${src} NAME_WE)
+    get_filename_component(dir ${src} DIRECTORY)
+    get_filename_component(room ${dir} NAME)
+    set(fn gr_builtin_${room}_${stem})
+    target_sources(granite PRIVATE ${src})
+    set_source_files_properties(${src} TARGET_DIRECTORY granite PROPERTIES
+      COMPILE_DEFINITIONS "gr_plugin_query=${fn}")
+    string(APPEND GR_BUILTIN_DECLS "const gr_plugin *${fn}(uint32_t index);\n")
+    string(APPEND GR_BUILTIN_ROWS "    {${fn}, \"builtin:${room}/${stem}.c\"},\n")
+  endforeach()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.c
+    "/* generated: plugins compiled into libgranite */\n#include <granite/plugin.h>\n"
+    "${GR_BUILTIN_DECLS}"
+    "const struct gr_builtin { gr_plugin_query_fn q; const char *file; } gr_builtin_table[] = {\n"
+    "${GR_BUILTIN_ROWS}    {0, 0}\n};\n")
+  target_sources(granite PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.c)
+  target_compile_definitions(granite PRIVATE GR_BUILTIN_PLUGINS=1)
+  target_link_libraries(granite PRIVATE ${GSL_LIB} ${GSLCBLAS_LIB})
+endif()

@@ -9,6 +9,7 @@
 #include "support.h"
 
 #include <errno.h>
+#include <stdint.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,7 +21,8 @@
 
 /* A reduced belt scene: packing with the belts still, then loading; contact history in
  * every slot (coulomb spring, rolling), per-stage wall overrides, deletion above a height,
- * a cached stage, and output and checkpoints every 0.02 s. About 2 s of CPU. */
+ * a cached stage, output every 0.02 s and checkpoints every 0.05 s (so rows and frames are
+ * written between checkpoints, and a resume must drop and rewrite them). About 2 s of CPU. */
 static const char *SCENE =
     "dimension = 2;\n"
     "gravity = [0.0, -9.81];\n"
@@ -37,7 +39,7 @@ static const char *SCENE =
     "particles = ( { generator = \"random\"; count = 300; min = [-0.05, 0.0]; max = [0.05, 0.2];\n"
     "  radius = [0.002, 0.003]; seed = 7; material = \"glass\"; } );\n"
     "time = { step = \"auto\"; fraction = 0.2; };\n"
-    "output = { every = 0.02; checkpoint_every = 0.02; figures = false; };\n"
+    "output = { every = 0.02; checkpoint_every = 0.05; figures = false; };\n"
     "stages = (\n"
     "  { name = \"packing\"; duration = 0.3; delete_above = 0.06; layers = 4; cache = true;\n"
     "    walls = { AB = { speed = 0.0; }; BC = { speed = 0.0; }; CD = { speed = 0.0; }; }; },\n"
@@ -129,6 +131,19 @@ static double checkpoint_time(const char *path)
     return t;
 }
 
+/* the walls.csv length a checkpoint recorded (header offset 120, docs/stability.md) */
+static long checkpoint_csv_bytes(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    uint64_t n = 0;
+    if (!f)
+        return -1;
+    if (fseek(f, 120, SEEK_SET) || fread(&n, sizeof n, 1, f) != 1)
+        n = 0;
+    fclose(f);
+    return (long)n;
+}
+
 /* wait until the run has saved a checkpoint at t >= t_min (renamed into place, so a read
  * sees a whole file) */
 static void wait_checkpoint(const char *dir, pid_t pid, double t_min)
@@ -216,16 +231,22 @@ static void kill9_then_resume(void **state)
     snprintf(dir, sizeof dir, "%s/killed", base());
     snprintf(csv_full, sizeof csv_full, "%s/walls.csv", full);
     pid_t pid = spawn_run(dir);
-    wait_checkpoint(dir, pid, 0.06);
-    sleep_ms(150);   /* let it write output rows past the checkpoint: they must not repeat */
+    char ckpt[500];
+    snprintf(ckpt, sizeof ckpt, "%s/checkpoint.ckpt", dir);
+    snprintf(csv, sizeof csv, "%s/walls.csv", dir);
+    wait_checkpoint(dir, pid, 0.05);
+    /* kill once walls.csv has rows past the checkpoint: the resumed run must drop them */
+    for (int k = 0; k < 60000 && file_size(csv) <= checkpoint_csv_bytes(ckpt); k++)
+        sleep_ms(1);
     kill(pid, SIGKILL);
     int status;
     waitpid(pid, &status, 0);
     if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGKILL)
         fail_msg("the run was not killed mid-way (status %d)", status);
-    snprintf(csv, sizeof csv, "%s/walls.csv", dir);
-    print_message("killed with walls.csv at %d bytes (the whole run writes %d)\n",
-                  file_size(csv), file_size(csv_full));
+    print_message("killed at checkpoint t = %g s with walls.csv at %d bytes, %ld of them saved "
+                  "(the whole run writes %d)\n", checkpoint_time(ckpt), file_size(csv),
+                  checkpoint_csv_bytes(ckpt), file_size(csv_full));
+    assert_true(file_size(csv) > checkpoint_csv_bytes(ckpt));
     resume(dir);
     same_outputs(full, dir);
 }
@@ -236,7 +257,7 @@ static void signal_then_resume(int sig, int want_rc)
     char dir[400], log[500];
     snprintf(dir, sizeof dir, "%s/sig%d", base(), sig);
     pid_t pid = spawn_run(dir);
-    wait_checkpoint(dir, pid, 0.04);
+    wait_checkpoint(dir, pid, 0.05);
     kill(pid, sig);
     int status;
     waitpid(pid, &status, 0);

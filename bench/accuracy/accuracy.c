@@ -1,7 +1,7 @@
 /* bench_accuracy: work-precision diagrams for granite (docs/accuracy.md).
  *
  *   bench_accuracy [--quick] [--out DIR] [--only collisions|scene] [--plot-only]
- *                  [--scenario FILE] [--loading S] [--reps N] [--e-ref PA]
+ *                  [--scenario FILE] [--loading S] [--reps N] [--e-ref PA] [--jobs N]
  *
  * Writes DIR/collisions.csv, DIR/scene.csv (the numbers), DIR/collisions.png,
  * DIR/scene.png (the diagrams) and DIR/summary.md (tables, and whether the default preset
@@ -73,15 +73,21 @@ double acc_matched_kn(double E, double r, double v)
 /* ---- CSV -------------------------------------------------------------------------------- */
 
 static const char *coll_m[] = {"delta_max_m", "t_c_s", "e_damped", "e_elastic",
-                               "cpu_s_measured"};
+                               "cpu_s_measured", NULL};
 static const char *coll_e[] = {"err_delta_max", "err_t_c", "err_e", "err_delta_max_vs_10GPa",
-                               "err_t_c_vs_10GPa", "err_e_elastic"};
+                               "err_t_c_vs_10GPa", "err_e_elastic", NULL};
 static const char *scene_m[] = {"sigma_AB_N_per_m", "sigma_BC_N_per_m", "sigma_CD_N_per_m",
-                                "ratio_CD_AB", "particles"};
+                                "ratio_CD_AB", "particles", "cpu_s_per_sim_s_of_the_run", NULL};
 static const char *scene_e[] = {"err_AB", "err_BC", "err_CD", "err_walls_max", "err_ratio",
-                                "err_velocity_L2"};
-#define NMC 5
-#define NEC 6
+                                "err_velocity_L2", "err_walls_L2", NULL};
+
+static int count(const char *const *names)
+{
+    int n = 0;
+    while (names[n])
+        n++;
+    return n;
+}
 
 static int write_csv(const char *path, const acc_table *t, const char *cost, const char *steps,
                      const char *const *mn, const char *const *en)
@@ -92,18 +98,18 @@ static int write_csv(const char *path, const acc_table *t, const char *cost, con
         return -1;
     }
     fprintf(f, "knob,label,E_Pa,fraction,law,rolling,integrator,ok,%s,%s", cost, steps);
-    for (int k = 0; k < NMC; k++)
+    for (int k = 0; mn[k]; k++)
         fprintf(f, ",%s", mn[k]);
-    for (int k = 0; k < NEC; k++)
+    for (int k = 0; en[k]; k++)
         fprintf(f, ",%s", en[k]);
     fprintf(f, "\n");
     for (int i = 0; i < t->n; i++) {
         const acc_row *r = &t->row[i];
         fprintf(f, "%s,%s,%.6g,%.9g,%s,%s,%s,%d,%.6g,%.6g", r->knob, r->label, r->E,
                 r->fraction, r->law, r->rolling, r->integrator, r->ok, r->cost, r->steps);
-        for (int k = 0; k < NMC; k++)
+        for (int k = 0; mn[k]; k++)
             fprintf(f, ",%.9g", r->m[k]);
-        for (int k = 0; k < NEC; k++)
+        for (int k = 0; en[k]; k++)
             fprintf(f, ",%.6g", r->err[k]);
         fprintf(f, "\n");
     }
@@ -135,8 +141,10 @@ static char *field(char **s)
     return b;
 }
 
-static int read_csv(const char *path, acc_table *t)
+static int read_csv(const char *path, acc_table *t, const char *const *mn,
+                    const char *const *en)
 {
+    int nm = count(mn), ne = count(en);
     FILE *f = fopen(path, "r");
     if (!f) {
         fprintf(stderr, "bench_accuracy: cannot read %s: %s\n", path, strerror(errno));
@@ -164,9 +172,9 @@ static int read_csv(const char *path, acc_table *t)
         r->ok = atoi(field(&s));
         r->cost = strtod(field(&s), NULL);
         r->steps = strtod(field(&s), NULL);
-        for (int k = 0; k < NMC; k++)
+        for (int k = 0; k < nm; k++)
             r->m[k] = strtod(field(&s), NULL);
-        for (int k = 0; k < NEC; k++)
+        for (int k = 0; k < ne; k++)
             r->err[k] = strtod(field(&s), NULL);
     }
     fclose(f);
@@ -200,6 +208,18 @@ static const acc_row *dominated_by(const acc_table *t, const acc_row *r, int m)
             return q;
     }
     return NULL;
+}
+
+/* RMS of the floor rows' errors (the default against itself with the step 1e-6 off): the
+ * chaotic spread of the metric; 0 without floor rows */
+static double noise_floor(const acc_table *t, int m)
+{
+    double s = 0;
+    int n = 0;
+    for (int i = 0; i < t->n; i++)
+        if (!strcmp(t->row[i].knob, "floor") && t->row[i].ok && isfinite(t->row[i].err[m]))
+            s += t->row[i].err[m] * t->row[i].err[m], n++;
+    return n ? sqrt(s / n) : 0;
 }
 
 typedef struct curve_def {
@@ -246,12 +266,14 @@ static void make_panel(wp_panel *p, const acc_table *t, const curve_def *cs, int
     snprintf(p->ylabel, sizeof p->ylabel, "%s", ylabel);
     for (int c = 0; c < nc; c++)
         add_curve(p, t, &cs[c], m);
-    const acc_row *def = find(t, "default"), *fl = find(t, "floor");
+    const acc_row *def = find(t, "default");
     if (def && def->ok)
         p->hx = def->cost, p->hy = def->err[m];
-    if (fl && fl->ok && fl->err[m] > 0) {
-        p->floor = fl->err[m];
-        snprintf(p->floor_label, sizeof p->floor_label, "noise floor (step +1e-6)");
+    double fl = noise_floor(t, m);
+    if (fl > 0) {
+        p->floor = fl;
+        snprintf(p->floor_label, sizeof p->floor_label, "noise floor (default vs itself, "
+                 "step +-1e-6)");
     }
 }
 
@@ -285,15 +307,15 @@ static int plot_scene(const acc_table *t, const char *dir)
     };
     wp_panel p[3];
     const char *xl = "CPU seconds per simulated second (1 thread)";
-    make_panel(&p[0], t, cs, 5, 3, "wall stresses AB, BC, CD (worst)", xl, "relative error");
+    make_panel(&p[0], t, cs, 5, 6, "mean wall stresses AB, BC, CD", xl, "relative L2 error");
     make_panel(&p[1], t, cs, 5, 4, "stress ratio CD / AB", xl, "relative error");
     make_panel(&p[2], t, cs, 5, 5, "velocity field, 2 cm grid", xl, "relative L2 error");
     const acc_row *ref = find(t, "reference");
     char path[4200], cap[300];
     snprintf(path, sizeof path, "%s/scene.png", dir);
-    snprintf(cap, sizeof cap, "belt vortex, 0.2 m box (belt_vortex_small.cfg), second half of "
-             "loading, against E = %.0e Pa at fraction %g", ref ? ref->E : NAN,
-             ref ? ref->fraction : NAN);
+    snprintf(cap, sizeof cap, "belt vortex, 0.2 m box (belt_vortex_small.cfg), averages over "
+             "the second half of loading, against E = %.0e Pa at fraction %g", ref ? ref->E
+             : NAN, ref ? ref->fraction : NAN);
     return wp_draw(p, 3, cap, path, 1800, 660);
 }
 
@@ -307,10 +329,13 @@ static void front_lines(FILE *f, const acc_table *t, const char *const *names, c
         return;
     for (int k = 0; k < nm; k++) {
         const acc_row *q = dominated_by(t, def, ms[k]);
+        double fl = noise_floor(t, ms[k]);
         if (q)
             fprintf(f, "- %s: the default (%.3g CPU s, error %.3g) is NOT on the front: %s %s "
-                    "costs %.3g and errs %.3g\n", names[k], def->cost, def->err[ms[k]], q->knob,
-                    q->label, q->cost, q->err[ms[k]]);
+                    "costs %.3g and errs %.3g (%s the noise floor %.3g)\n", names[k],
+                    def->cost, def->err[ms[k]], q->knob, q->label, q->cost, q->err[ms[k]],
+                    def->err[ms[k]] - q->err[ms[k]] > fl ? "better by more than"
+                                                         : "a gain within", fl);
         else
             fprintf(f, "- %s: the default (%.3g CPU s, error %.3g) is on the front (no measured "
                     "point is both cheaper and more accurate)\n", names[k], def->cost,
@@ -358,11 +383,11 @@ static void summary(const char *dir, const acc_table *ct, const acc_table *st)
         fprintf(f, "\n");
     }
     if (st->n) {
-        static const int ms[] = {0, 1, 2, 4, 5};
-        static const int fm[] = {3, 4, 5};
+        static const int ms[] = {0, 1, 2, 6, 4, 5};
+        static const int fm[] = {6, 4, 5};
         static const char *names[] = {"wall stresses", "CD/AB ratio", "velocity field"};
         fprintf(f, "## Scene (errors against the reference row)\n\n");
-        table(f, st, "CPU s / simulated s", scene_e, ms, 5);
+        table(f, st, "CPU s / simulated s", scene_e, ms, 6);
         fprintf(f, "\n");
         front_lines(f, st, names, fm, 3);
     }
@@ -375,10 +400,12 @@ static int usage(void)
 {
     fprintf(stderr,
             "usage: bench_accuracy [--quick] [--out DIR] [--only collisions|scene] [--plot-only]\n"
-            "                      [--scenario FILE] [--loading S] [--reps N] [--e-ref PA]\n"
+            "                      [--scenario FILE] [--loading S] [--reps N] [--e-ref PA] [--jobs N]\n"
             "  --quick      reduced pass: reference and top of the E ladder at 1e9 Pa (not 1e10)\n"
             "  --e-ref PA   the reference modulus and top of the E ladder (default 1e10)\n"
-            "  --loading S  seconds of loading per scene run (default 1, the scenario's)\n"
+            "  --loading S  seconds of loading per scene run (default 3; the averages take the\n"
+            "               second half)\n"
+            "  --jobs N     scene runs at a time, as forked processes (default 2)\n"
             "  --out DIR    results folder (default: bench-accuracy-results)\n");
     return 2;
 }
@@ -388,8 +415,8 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
     static char scen[4096];
     snprintf(scen, sizeof scen, "%s/scenarios/belt_vortex_small.cfg", GR_SOURCE_DIR);
     *o = (acc_opts){.out = "bench-accuracy-results", .scenario = scen, .collisions = 1,
-                    .scene = 1, .e_ref = ACC_E_PAPER, .f_ref = 0.05, .loading = 1.0,
-                    .v_impact = 0.1, .v_match = 0.05, .reps = 5};
+                    .scene = 1, .e_ref = ACC_E_PAPER, .f_ref = 0.05, .loading = 3.0,
+                    .v_impact = 0.1, .v_match = 0.05, .reps = 5, .jobs = 2};
     *plot_only = 0;
     for (int k = 1; k < argc; k++) {
         const char *a = argv[k], *v = k + 1 < argc ? argv[k + 1] : NULL;
@@ -405,6 +432,8 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
             o->loading = strtod(argv[++k], NULL);
         else if (!strcmp(a, "--e-ref") && v)
             o->e_ref = strtod(argv[++k], NULL);
+        else if (!strcmp(a, "--jobs") && v)
+            o->jobs = atoi(argv[++k]);
         else if (!strcmp(a, "--reps") && v)
             o->reps = atoi(argv[++k]);
         else if (!strcmp(a, "--only") && v && !strcmp(v, "collisions"))
@@ -414,7 +443,7 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
         else
             return usage();
     }
-    return o->loading > 0 && o->e_ref > 0 ? 0 : usage();
+    return o->loading > 0 && o->e_ref > 0 && o->jobs >= 1 ? 0 : usage();
 }
 
 int main(int argc, char **argv)
@@ -438,18 +467,20 @@ int main(int argc, char **argv)
         }
         double c0 = acc_cpu_s();
         printf("bench_accuracy: %s pass, reference E = %g Pa at fraction %g, %g s of loading "
-               "per scene run, collisions at %g m/s\n", o.quick ? "reduced (--quick)" : "full",
-               o.e_ref, o.f_ref, o.loading, o.v_impact);
+               "per scene run, %d at a time, collisions at %g m/s\n",
+               o.quick ? "reduced (--quick)" : "full", o.e_ref, o.f_ref, o.loading, o.jobs,
+               o.v_impact);
         if (o.collisions && !acc_collisions(&o, reg, &ct))
             write_csv(cpath, &ct, "cpu_s_per_collision", "steps_per_collision", coll_m, coll_e);
         if (o.scene && !acc_scene(&o, reg, &st))
             write_csv(spath, &st, "cpu_s_per_sim_s", "steps_per_sim_s", scene_m, scene_e);
-        printf("bench_accuracy: %.0f CPU s in all\n", acc_cpu_s() - c0);
+        printf("bench_accuracy: %.0f CPU s in this process (the workers' runs are in the "
+               "lines above)\n", acc_cpu_s() - c0);
         gr_registry_close(reg);
     } else {
-        if (o.collisions && read_csv(cpath, &ct))
+        if (o.collisions && read_csv(cpath, &ct, coll_m, coll_e))
             ct.n = 0;
-        if (o.scene && read_csv(spath, &st))
+        if (o.scene && read_csv(spath, &st, scene_m, scene_e))
             st.n = 0;
     }
     int rc = 0;

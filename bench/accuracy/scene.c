@@ -25,6 +25,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #define GX 10
 #define GY 5
@@ -39,6 +41,7 @@ typedef struct result {
     double sn[3];   /* mean sigma_n on AB, BC, CD (N/m) */
     field f;        /* sums, then means */
     double cpu, steps, n;
+    double step_cpu;   /* CPU s per step, timed apart (time_all) */
     int ok;
 } result;
 
@@ -302,69 +305,175 @@ static void fill_row(acc_row *r, const variant *v, const acc_opts *o, const resu
     for (int k = 0; k < ACC_NM; k++)
         r->m[k] = r->err[k] = NAN;
     r->ok = x->ok;
-    r->cost = x->cpu / o->loading;
     r->steps = x->steps / o->loading;
+    r->cost = r->steps * x->step_cpu;
+    r->m[5] = x->cpu / o->loading;
     if (!x->ok)
         return;
-    double worst = 0;
+    double worst = 0, num = 0, den = 0;
     for (int w = 0; w < 3; w++) {
         r->m[w] = x->sn[w];
         r->err[w] = rel(x->sn[w], ref->sn[w]);
         worst = fmax(worst, r->err[w]);
+        num += (x->sn[w] - ref->sn[w]) * (x->sn[w] - ref->sn[w]);
+        den += ref->sn[w] * ref->sn[w];
     }
     r->m[3] = x->sn[2] / x->sn[0];
     r->m[4] = x->n;
     r->err[3] = worst;
     r->err[4] = rel(r->m[3], ref->sn[2] / ref->sn[0]);
     r->err[5] = field_l2(&x->f, &ref->f);
+    r->err[6] = sqrt(num / den);
 }
 
 static void report(const acc_row *r)
 {
-    printf("scene      %-12s %-8s E=%-7.0e f=%-5.3f %-6s %-4s %-6s %7.0f steps/s  %7.2f CPU s "
-           "per s  sigma AB %.4g BC %.4g CD %.4g N/m  err: walls %.2e  CD/AB %.2e  v %.2e\n",
-           r->knob, r->label, r->E, r->fraction, r->law, r->rolling, r->integrator, r->steps,
-           r->cost, r->m[0], r->m[1], r->m[2], r->err[3], r->err[4], r->err[5]);
+    printf("scene      %-12s %-10s E=%-7.0e f=%-9.7g %-6s %-4s %-6s %7.0f steps/s %7.2f CPU s "
+           "per s (run: %.2f)  sigma AB %.4g BC %.4g CD %.4g N/m  err: walls %.2e (worst "
+           "%.2e)  CD/AB %.2e  v %.2e\n", r->knob, r->label, r->E, r->fraction, r->law,
+           r->rolling, r->integrator, r->steps, r->cost, r->m[5], r->m[0], r->m[1], r->m[2],
+           r->err[6], r->err[3], r->err[4], r->err[5]);
     fflush(stdout);
 }
 
-int acc_scene(const acc_opts *o, gr_registry *reg, acc_table *t)
+/* ---- the runs: a pool of forked workers, each writing its result to a file ---------------- */
+
+static void result_path(const acc_opts *o, int k, char *buf, size_t n)
 {
-    char packing[4200];
-    double box[4];
-    snprintf(packing, sizeof packing, "%s/packing.csv", o->out);
-    int rc = make_packing(o, reg, packing, box);
-    if (rc)
-        return rc;
-    variant ref = {"reference", "", o->e_ref, o->f_ref, "hertz", "a", "verlet"};
-    snprintf(ref.label, sizeof ref.label, "%.0e/%g", o->e_ref, o->f_ref);
-    static result rref, rdef, rx;
-    if ((rc = run_variant(o, reg, &ref, packing, box, &rref)))
-        return rc;
-    acc_row *row = acc_add(t, ref.knob, ref.label);
-    fill_row(row, &ref, o, &rref, &rref);
-    report(row);
-    variant def = {"default", "default", ACC_E_DEFAULT, ACC_F_DEFAULT, "hertz", "a", "verlet"};
-    run_variant(o, reg, &def, packing, box, &rdef);
-    fill_row(row = acc_add(t, def.knob, def.label), &def, o, &rdef, &rref);
-    report(row);
-    /* one knob at a time away from the default */
-    variant vs[24];
-    int nv = 0;
-    static const double fr[] = {0.05, 0.1, 0.3, 0.4, 0.5};
-    for (size_t k = 0; k < sizeof fr / sizeof *fr; k++) {
-        vs[nv] = def;
-        vs[nv].knob = "time step";
-        vs[nv].fraction = fr[k];
-        snprintf(vs[nv++].label, sizeof vs->label, "%g", fr[k]);
+    snprintf(buf, n, "%s/run-%02d.bin", o->out, k);
+}
+
+static void run_child(const acc_opts *o, gr_registry *reg, const variant *v, int k,
+                      const char *packing, const double box[4])
+{
+    static result res;
+    char path[4200];
+    run_variant(o, reg, v, packing, box, &res);
+    result_path(o, k, path, sizeof path);
+    FILE *f = fopen(path, "wb");
+    if (f) {
+        fwrite(&res, sizeof res, 1, f);
+        fclose(f);
     }
+    printf("scene      ran %-12s %-10s in %.0f CPU s%s\n", v->knob, v->label, res.cpu,
+           res.ok ? "" : " (FAILED)");
+    fflush(NULL);   /* a worker leaves by _exit, which flushes nothing */
+}
+
+/* every variant, o->jobs at a time (the costliest first, so the reference starts at once) */
+static int run_all(const acc_opts *o, gr_registry *reg, const variant *vs, int nv,
+                   const char *packing, const double box[4], result *res)
+{
+    int running = 0;
+    fflush(NULL);   /* nothing buffered may be copied into the workers */
+    for (int k = 0; k < nv || running; ) {
+        if (k < nv && running < o->jobs) {
+            if (o->jobs <= 1) {
+                run_child(o, reg, &vs[k], k, packing, box);
+                k++;
+                continue;
+            }
+            pid_t pid = fork();
+            if (pid == 0) {
+                run_child(o, reg, &vs[k], k, packing, box);
+                _exit(0);
+            }
+            if (pid < 0)
+                return gr_diag_set(&(gr_diag){0}, GR_ERR_NOMEM, "fork failed");
+            running++, k++;
+            continue;
+        }
+        int st;
+        if (wait(&st) > 0)
+            running--;
+        else
+            running = 0;
+    }
+    for (int k = 0; k < nv; k++) {
+        char path[4200];
+        result_path(o, k, path, sizeof path);
+        FILE *f = fopen(path, "rb");
+        memset(&res[k], 0, sizeof res[k]);
+        if (f) {
+            if (fread(&res[k], sizeof res[k], 1, f) != 1)
+                res[k].ok = 0;
+            fclose(f);
+        }
+        remove(path);
+    }
+    return GR_OK;
+}
+
+/* ---- cost: CPU per step, timed apart ---------------------------------------------------- */
+
+/* CPU seconds of `steps` steps of variant v from the packing (after a short warm-up) */
+static double time_steps(const acc_opts *o, gr_registry *reg, const variant *v,
+                         const char *packing, long warm, long steps)
+{
+    sets s;
+    variant_sets(o, v, packing, &s);
+    gr_run_options ro = {.threads = 1};
+    gr_diag d = {0};
+    gr_scenario *sc = NULL;
+    gr_sim *sim = NULL;
+    double cpu = NAN;
+    int rc = open_sim(o, reg, &s, &ro, &sc, &sim, &d);
+    if (!rc)
+        rc = gr_sim_step(sim, warm, &d);
+    double c0 = acc_cpu_s();
+    if (!rc && !(rc = gr_sim_step(sim, steps, &d)))
+        cpu = (acc_cpu_s() - c0) / (double)steps;
+    gr_sim_destroy(sim);
+    gr_scenario_free(sc);
+    return cpu;
+}
+
+/* A long run's CPU time on a shared machine says as much about the neighbours as about the
+ * run (the same work measured 2.3 and 3.3 CPU s here). The cost of a variant is therefore
+ * its steps per simulated second times its CPU time per step, the median of TIMING_REPS
+ * short segments timed round-robin over all variants, alone, after the runs. */
+#define TIMING_REPS 3
+#define TIMING_WARM 200
+#define TIMING_STEPS 1500
+static void time_all(const acc_opts *o, gr_registry *reg, const variant *vs, int nv,
+                     const char *packing, result *res)
+{
+    double t[64][TIMING_REPS];
+    for (int r = 0; r < TIMING_REPS; r++)
+        for (int k = 0; k < nv; k++)
+            t[k][r] = res[k].ok ? time_steps(o, reg, &vs[k], packing, TIMING_WARM, TIMING_STEPS)
+                                : NAN;
+    for (int k = 0; k < nv; k++) {
+        double *a = t[k];
+        for (int i = 1; i < TIMING_REPS; i++)
+            for (int j = i; j > 0 && a[j - 1] > a[j]; j--) {
+                double x = a[j];
+                a[j] = a[j - 1], a[j - 1] = x;
+            }
+        res[k].step_cpu = a[TIMING_REPS / 2];
+    }
+}
+
+/* ---- the study ---------------------------------------------------------------------------- */
+
+static int build_variants(const acc_opts *o, variant *vs)
+{
+    int nv = 0;
+    vs[nv] = (variant){"reference", "", o->e_ref, o->f_ref, "hertz", "a", "verlet"};
+    snprintf(vs[nv++].label, sizeof vs->label, "%.0e/%g", o->e_ref, o->f_ref);
+    variant def = {"default", "default", ACC_E_DEFAULT, ACC_F_DEFAULT, "hertz", "a", "verlet"};
+    vs[nv++] = def;
+    /* one knob at a time away from the default; the stiff (costly) ones first */
     for (double E = o->e_ref; E > 0.9e-3 * o->e_ref; E /= 10) {
         if (fabs(E / ACC_E_DEFAULT - 1) < 1e-9)
             continue;
-        vs[nv] = def;
-        vs[nv].knob = "E";
-        vs[nv].E = E;
+        vs[nv] = def, vs[nv].knob = "E", vs[nv].E = E;
         snprintf(vs[nv++].label, sizeof vs->label, "%.0e", E);
+    }
+    static const double fr[] = {0.05, 0.1, 0.3, 0.4, 0.5};
+    for (size_t k = 0; k < sizeof fr / sizeof *fr; k++) {
+        vs[nv] = def, vs[nv].knob = "time step", vs[nv].fraction = fr[k];
+        snprintf(vs[nv++].label, sizeof vs->label, "%g", fr[k]);
     }
     vs[nv] = def, vs[nv].knob = "normal law", vs[nv].law = "linear";
     snprintf(vs[nv++].label, sizeof vs->label, "linear");
@@ -375,18 +484,40 @@ int acc_scene(const acc_opts *o, gr_registry *reg, acc_table *t)
     }
     vs[nv] = def, vs[nv].knob = "integrator", vs[nv].integrator = "euler";
     snprintf(vs[nv++].label, sizeof vs->label, "euler");
+    /* the floor: the default against itself with the step one part in a million off */
+    for (int k = 0; k < 2; k++) {
+        vs[nv] = def, vs[nv].knob = "floor";
+        vs[nv].fraction = ACC_F_DEFAULT * (k ? 1 - 1e-6 : 1 + 1e-6);
+        snprintf(vs[nv++].label, sizeof vs->label, k ? "dt-1e-6" : "dt+1e-6");
+    }
+    return nv;
+}
+
+int acc_scene(const acc_opts *o, gr_registry *reg, acc_table *t)
+{
+    char packing[4200];
+    double box[4];
+    snprintf(packing, sizeof packing, "%s/packing.csv", o->out);
+    int rc = make_packing(o, reg, packing, box);
+    if (rc)
+        return rc;
+    static variant vs[64];
+    static result res[64];
+    int nv = build_variants(o, vs);
+    if ((rc = run_all(o, reg, vs, nv, packing, box, res)))
+        return rc;
+    if (!res[0].ok || !res[1].ok) {
+        fprintf(stderr, "bench_accuracy: the reference or the default run failed\n");
+        return GR_ERR_NUMERIC;
+    }
+    time_all(o, reg, vs, nv, packing, res);
     for (int k = 0; k < nv; k++) {
-        run_variant(o, reg, &vs[k], packing, box, &rx);
-        fill_row(row = acc_add(t, vs[k].knob, vs[k].label), &vs[k], o, &rx, &rref);
+        acc_row *row = acc_add(t, vs[k].knob, vs[k].label);
+        if (!row)
+            break;
+        /* the floor rows compare the default with itself */
+        fill_row(row, &vs[k], o, &res[k], strcmp(vs[k].knob, "floor") ? &res[0] : &res[1]);
         report(row);
     }
-    /* the floor: the default against itself with a step one part in a million longer */
-    variant fl = def;
-    fl.knob = "floor";
-    fl.fraction = ACC_F_DEFAULT * (1 + 1e-6);
-    snprintf(fl.label, sizeof fl.label, "dt+1e-6");
-    run_variant(o, reg, &fl, packing, box, &rx);
-    fill_row(row = acc_add(t, fl.knob, fl.label), &fl, o, &rx, &rdef);
-    report(row);
     return GR_OK;
 }
