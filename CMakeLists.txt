@@ -14,6 +14,17 @@ option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no 
 
 # -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls
 add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno)
+# GRANITE_FUZZ (clang only): libFuzzer harnesses under tests/fuzz, with the whole build
+# instrumented for coverage and ASan + UBSan; .ci/fuzz builds and runs them
+option(GRANITE_FUZZ "Build the libFuzzer harnesses (tests/fuzz; needs clang)" OFF)
+if(GRANITE_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRANITE_FUZZ needs clang (configure with CC=clang)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(GRANITE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -50,6 +61,9 @@ file(RELATIVE_PATH GR_LIB_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTAL
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(plugins)
+if(GRANITE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 # Benchmarks (not tests, not in ctest): each bench/<name>/CMakeLists.txt adds its own targets
 option(GRANITE_BENCH "Build the benchmark drivers under bench/" ON)
 if(GRANITE_BENCH)

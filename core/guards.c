@@ -134,9 +134,10 @@ static int check_particle(const gr_sim *sim, size_t i, bool full, gr_diag *d)
         wok &= isfinite(p->w[a][i]) != 0;
     if (!xok || !vok || !wok)
         return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld (t = %g s): guard: particle %d has a "
-                           "non-finite %s (the last clean check was at step %ld)", sim->step,
-                           sim->time, p->id[i], !xok ? "position" : !vok ? "velocity" : "spin",
-                           sim->guard_step);
+                           "non-finite %s (the last clean check was at step %ld; "
+                           "guards.check_every = 1 names the contact and plugin that made it)",
+                           sim->step, sim->time, p->id[i], !xok ? "position" : !vok ?
+                           "velocity" : "spin", sim->guard_step);
     double travel = sqrt(v2) * sim->dt / p->r[i];
     if (full && travel > sim->max_travel)
         return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld (t = %g s): guard: particle %d moves "

@@ -20,8 +20,8 @@ typedef struct grid {
 
 static long cell_coord(const grid *g, double x, int a)
 {
-    long c = (long)((x - g->lo[a]) / g->h);
-    return c < 0 ? 0 : c >= g->nc[a] ? g->nc[a] - 1 : c;
+    double c = (x - g->lo[a]) / g->h;   /* clamped in double: NaN or far off never overflows */
+    return !(c >= 0) ? 0 : c >= (double)g->nc[a] ? g->nc[a] - 1 : (long)c;
 }
 
 static size_t cell_of(const grid *g, const gr_particles *p, size_t i)
@@ -42,17 +42,22 @@ static int grid_build(grid *g, const gr_particles *p, double cut)
             g->lo[a] = fmin(g->lo[a], p->x[a][i]);
             hi[a] = fmax(hi[a], p->x[a][i]);
         }
+        if (!isfinite(hi[a] - g->lo[a]))   /* no particles, or one at infinity: one row */
+            g->lo[a] = hi[a] = 0;
     }
-    /* a scattered gas would ask for too many cells: coarsen until the grid is O(N) */
+    /* a scattered gas would ask for too many cells: coarsen until the grid is O(N); counted
+     * in double, so a far-flung particle cannot overflow the count */
     g->h = cut;
     for (;;) {
-        g->ncells = 1;
-        for (int a = 0; a < p->dim; a++) {
-            g->nc[a] = (long)((hi[a] - g->lo[a]) / g->h) + 1;
-            g->ncells *= (size_t)g->nc[a];
-        }
-        if (g->ncells <= 4 * p->n + 64)
+        double cells = 1, nc[3];
+        for (int a = 0; a < p->dim; a++)
+            cells *= nc[a] = floor((hi[a] - g->lo[a]) / g->h) + 1;
+        if (cells <= (double)(4 * p->n + 64)) {
+            for (int a = 0; a < p->dim; a++)
+                g->nc[a] = (long)nc[a];
+            g->ncells = (size_t)cells;
             break;
+        }
         g->h *= 1.5;
     }
     g->start = calloc(g->ncells + 1, sizeof *g->start);
@@ -175,7 +180,8 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
         if (scan_row(nb, &g, p, i))
             goto nomem;
         nb->start[i + 1] = nb->npairs;
-        sort_row(nb->j + nb->start[i], nb->npairs - nb->start[i]);
+        if (nb->npairs > nb->start[i])   /* nb->j is NULL until the first pair: no offset */
+            sort_row(nb->j + nb->start[i], nb->npairs - nb->start[i]);
     }
     nb->nrows = p->n;
     nb->touch = calloc(nb->npairs + 1, 1);

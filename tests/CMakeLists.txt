@@ -38,3 +38,9 @@ foreach(src ${GR_TESTS})
     ENVIRONMENT "GRANITE_PLUGIN_PATH=;LTDL_LIBRARY_PATH=;CMOCKA_MESSAGE_OUTPUT=stdout"
     TIMEOUT 600)
 endforeach()
+
+# test_stability's 50 000-particle case (1 s under the belts, a few minutes) is its own
+# ctest, labelled slow: the sanitizer pass of .ci/test leaves it out (-LE slow)
+add_test(NAME test_stability_dense COMMAND test_stability --dense)
+set_tests_properties(test_stability_dense PROPERTIES LABELS slow TIMEOUT 900
+  ENVIRONMENT "GRANITE_PLUGIN_PATH=;LTDL_LIBRARY_PATH=;CMOCKA_MESSAGE_OUTPUT=stdout")

@@ -46,6 +46,17 @@ static inline void sb_list(sbuf *b, const char *key, const double *v, size_t n)
     sb_add(b, "]; ");
 }
 
+/* the origin and the unit "up" vector (z in 3D, y in 2D) as scenario lists */
+static inline const char *t_origin(int dim)
+{
+    return dim == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]";
+}
+
+static inline const char *t_up(int dim)
+{
+    return dim == 3 ? "[0.0, 0.0, 1.0]" : "[0.0, 1.0]";
+}
+
 typedef struct t_material {
     const char *name;
     double rho, E, nu;
@@ -86,8 +97,9 @@ static inline double t_hertz_duration(double mstar, double rstar, double estar, 
 }
 
 /* t_sim_open with a fixed number of worker threads (0: the default). Long physics runs pin
- * one thread: under ctest -j on a loaded machine, OpenMP workers that wait for each other
- * at every force pass made test_settle 14x dearer in CPU time than one thread. */
+ * one thread, so that their cost does not hang on the machine's load (with the OpenMP
+ * workers the core once had, spinning at every force pass, test_settle cost 14x the CPU
+ * time of one thread under ctest on two shared cores). */
 static inline void t_sim_open_threads(t_sim *t, const char *text, int threads)
 {
     gr_diag d = {0};

@@ -195,7 +195,7 @@ static void wall_impact(int dim, const t_material *m1, double r, double v)
     sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
     sb_add(&b, "walls = ( { name = \"floor\"; law = \"wall\"; material = \"rigid\"; "
                "point = %s; normal = %s; } );\n",
-           dim == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]", dim == 3 ? "[0.0, 0.0, 1.0]" : "[0.0, 1.0]");
+           t_origin(dim), t_up(dim));
     sb_add(&b, "particles = ( { generator = \"points\"; material = \"%s\"; ", m1->name);
     sb_list(&b, "x", x, dim);
     sb_list(&b, "r", &r, 1);

@@ -81,7 +81,8 @@ static void packing(int dim, double side, int outliers, uint64_t seed, int threa
     for (size_t i = 0; i < n; i++) {
         r[i] = uniform(R_MIN, R_MAX);
         for (int a = 0; a < dim; a++) {
-            x[i * (size_t)dim + a] = uniform(0.0, side) + ((int)i < outliers ? 10.0 * (a + 1) : 0.0);
+            double far = (int)i < outliers ? 10.0 * (a + 1) : 0.0;
+            x[i * (size_t)dim + a] = uniform(0.0, side) + far;
             v[i * (size_t)dim + a] = uniform(-V_MAX, V_MAX);
         }
     }

@@ -58,7 +58,7 @@ static rebound impact(int dim, double tan_theta, double e)
         sb_add(&b, "damping = { law = \"tsuji\"; e = %.17e; }; ", e);
     sb_add(&b, "tangential = { law = \"coulomb\"; mu = %.17e; kt = 0.0; }; };\n", MU);
     sb_add(&b, "walls = ( { name = \"plate\"; law = \"wall\"; point = %s; normal = %s; } );\n",
-           dim == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]", dim == 3 ? "[0.0, 0.0, 1.0]" : "[0.0, 1.0]");
+           t_origin(dim), t_up(dim));
     sb_add(&b, "particles = ( { generator = \"points\"; ");
     sb_list(&b, "x", x, (size_t)dim);
     sb_list(&b, "r", &r, 1);
@@ -167,6 +167,12 @@ static void sticking(void **state)
         if (ratios[k] >= 3.0 && !(o.vcp < 0))
             fail_msg("tan/mu = %g: the contact point did not reverse (v_cp' = %g)", ratios[k],
                      o.vcp);
+        /* 2D keeps a scalar spring along the one tangent, 3D a vector one: the same impact,
+         * so the same rebound to round-off (TOL_EXACT relative to v_t) */
+        rebound o2 = impact(2, ratios[k] * MU, 1.0);
+        if (!(fabs(o2.vcp - o.vcp) <= TOL_EXACT * o.vt && fabs(o2.jt - o.jt) <= TOL_EXACT * o.vt))
+            fail_msg("tan/mu = %g: 2D and 3D differ: v_cp' %.12g vs %.12g, J_t %.12g vs %.12g",
+                     ratios[k], o2.vcp, o.vcp, o2.jt, o.jt);
     }
 }
 

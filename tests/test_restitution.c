@@ -130,7 +130,7 @@ static void wall_case(int dim, law l, double e, double v)
     sb_materials(&b, &glass, 1);
     sb_chain(&b, l, e);
     sb_add(&b, "walls = ( { name = \"floor\"; law = \"wall\"; point = %s; normal = %s; } );\n",
-           dim == 3 ? "[0.0, 0.0, 0.0]" : "[0.0, 0.0]", dim == 3 ? "[0.0, 0.0, 1.0]" : "[0.0, 1.0]");
+           t_origin(dim), t_up(dim));
     sb_add(&b, "particles = ( { generator = \"points\"; ");
     sb_list(&b, "x", x, (size_t)dim);
     sb_list(&b, "r", &r, 1);

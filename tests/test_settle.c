@@ -16,18 +16,17 @@
  * which friction alone never dissipates (without it a narrower 3D pile kept ringing at
  * ~3e-10 J per grain).
  *
- * Rest: the kinetic energy per grain stays below KE_REST over a whole window of REST_WINDOW
- * steps (0.1 s, longer than the slowest mode's period, ~0.05 s: a single low reading can be
- * the turning point of an oscillation). KE_REST is the energy of a grain of the mean mass at
- * V_REST = 1 mm/s, 2.5e-5 of the energy m g r one grain gains falling one radius. (It cannot
- * be much lower: with no rolling resistance a few grains keep rolling, and the 3D pile
- * levelled off at ~6e-12 J per grain, 0.4 mm/s.)
+ * Rest: the translational kinetic energy per grain stays below KE_REST over a whole window
+ * of REST_WINDOW steps (0.1 s, longer than the slowest mode's period, ~0.05 s: a single
+ * low reading can be the turning point of an oscillation). KE_REST is the energy of a
+ * grain of the mean mass at V_REST = 1 mm/s, 2.5e-5 of the energy m g r one grain gains
+ * falling one radius. Spins are left out (see translational_ke).
  *
  * Load: at rest the floor's force balances sum m g, up to M a_cm of the residual motion.
  * The instantaneous load still swings with the residual vibration (measured +0.7 % in 2D
  * at the end of the window), so the load compared is its mean over the quiet window, for
  * which the momentum balance is exact (see check_loads). TOL_WEIGHT is the brief's 0.5 %;
- * measured: 1.3e-4 (2D) and 6.7e-5 (3D). */
+ * measured: 2.4e-5 (2D) and 7.8e-5 (3D); the load balance itself holds to 6e-16. */
 #include "t_scene.h"
 
 #include <string.h>
@@ -93,6 +92,23 @@ static char *scene(const box *bx)
     sb_list(&b, "max", bx->size, (size_t)dim);
     sb_add(&b, "} );\ntime = { step = \"auto\"; fraction = 0.2; };\n");
     return b.s;
+}
+
+/* translational kinetic energy: a grain spinning about its contact normal feels no
+ * torque (point contacts, no twisting law) and keeps its spin for ever, so the spins
+ * are left out of "at rest" (measured: the 3D pile keeps ~1e-7 J of spin, 75x its
+ * translational energy, long after every grain has stopped moving) */
+static double translational_ke(const gr_sim *sim)
+{
+    int dim = gr_sim_dim(sim);
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
+    double e = 0;
+    for (int a = 0; a < dim; a++) {
+        const double *v = gr_sim_field(sim, GR_FIELD_VELOCITY, a);
+        for (size_t i = 0; i < gr_sim_count(sim); i++)
+            e += 0.5 * m[i] * v[i] * v[i];
+    }
+    return e;
 }
 
 /* momentum of the grains along "up" */
@@ -184,7 +200,7 @@ static void settle(const box *bx)
             w.load_sum += last;
         }
         w.steps += CHUNK;
-        double ke = gr_sim_kinetic_energy(sim) / (double)n;
+        double ke = translational_ke(sim) / (double)n;
         if (ke >= ke_rest)
             quiet = 0;
         else if (!quiet)
@@ -195,12 +211,16 @@ static void settle(const box *bx)
             break;
     }
     double secs = (double)(clock() - c0) / CLOCKS_PER_SEC;
-    print_message("%dD: dt = %.3e s; %.3f s simulated, %ld steps, %.1f s CPU; KE per grain "
-                  "<= %.3e J (rest: < %.3e J) over the last %ld steps; %zu contacts\n", dim,
-                  gr_sim_dt(sim), gr_sim_time(sim), gr_sim_steps(sim), secs, w.ke_max, ke_rest,
-                  w.steps, gr_sim_contact_count(sim));
+    double ke = translational_ke(sim) / (double)n;
+    print_message("%dD: dt = %.3e s; %.3f s simulated, %ld steps, %.1f s CPU; %zu contacts; "
+                  "translational KE per grain %.3e J now, rest: < %.3e J over %d steps; "
+                  "KE with spin per grain %.3e J\n", dim, gr_sim_dt(sim), gr_sim_time(sim),
+                  gr_sim_steps(sim), secs, gr_sim_contact_count(sim), ke, ke_rest,
+                  REST_WINDOW, gr_sim_kinetic_energy(sim) / (double)n);
     if (!quiet || w.steps < REST_WINDOW)
         fail_msg("%dD: not at rest after %g s", dim, MAX_TIME);
+    print_message("%dD: largest translational KE per grain over the quiet window %.3e J\n",
+                  dim, w.ke_max);
     check_loads(sim, &w, weight, last);
     t_sim_close(&t);
 }

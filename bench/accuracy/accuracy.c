@@ -343,6 +343,45 @@ static void front_lines(FILE *f, const acc_table *t, const char *const *names, c
     }
 }
 
+/* All metrics at once, at the measurement's resolution (the noise floor of each metric):
+ * q beats the default if it costs no more, is not worse by more than the floor in any
+ * metric and better by more than the floor in one; q matches it if it is cheaper and within
+ * the floor in every metric. */
+static void joint_lines(FILE *f, const acc_table *t, const int *ms, int nm)
+{
+    const acc_row *def = find(t, "default");
+    if (!def || !def->ok)
+        return;
+    int beaten = 0;
+    for (int i = 0; i < t->n; i++) {
+        const acc_row *q = &t->row[i];
+        if (q == def || !measured(q) || q->cost > def->cost)
+            continue;
+        int worse = 0, better = 0, same = 1;
+        for (int k = 0; k < nm; k++) {
+            double fl = noise_floor(t, ms[k]), dq = q->err[ms[k]], dd = def->err[ms[k]];
+            if (!isfinite(dq) || dq > dd + fl)
+                worse = 1;
+            if (dq < dd - fl)
+                better = 1;
+            if (!(fabs(dq - dd) <= fl))
+                same = 0;
+        }
+        if (!worse && better) {
+            fprintf(f, "- all metrics: %s %s (%.3g CPU s) beats the default beyond the noise\n",
+                    q->knob, q->label, q->cost);
+            beaten = 1;
+        } else if (same && q->cost < def->cost) {
+            fprintf(f, "- all metrics: %s %s (%.3g CPU s, %.0f%% cheaper) is within the noise "
+                    "floor of the default in every metric\n", q->knob, q->label, q->cost,
+                    100 * (1 - q->cost / def->cost));
+        }
+    }
+    if (!beaten)
+        fprintf(f, "- all metrics: no measured point beats the default at its cost or less "
+                "(beyond the noise floor): it is on the joint front\n");
+}
+
 static void table(FILE *f, const acc_table *t, const char *cost, const char *const *en,
                   const int *ms, int nm)
 {
@@ -380,6 +419,7 @@ static void summary(const char *dir, const acc_table *ct, const acc_table *st)
         table(f, ct, "CPU s / collision", coll_e, ms, 4);
         fprintf(f, "\n");
         front_lines(f, ct, names, ms, 3);
+        joint_lines(f, ct, ms, 3);
         fprintf(f, "\n");
     }
     if (st->n) {
@@ -390,6 +430,11 @@ static void summary(const char *dir, const acc_table *ct, const acc_table *st)
         table(f, st, "CPU s / simulated s", scene_e, ms, 6);
         fprintf(f, "\n");
         front_lines(f, st, names, fm, 3);
+        joint_lines(f, st, fm, 3);
+        fprintf(f, "\nNoise floor (RMS of the floor rows):");
+        for (int k = 0; k < 3; k++)
+            fprintf(f, " %s %.3g;", names[k], noise_floor(st, fm[k]));
+        fprintf(f, "\n");
     }
     fclose(f);
 }

@@ -128,7 +128,7 @@ static double median(const double *v, long n)
 
 static int parse(int argc, char **argv, opts *o)
 {
-    *o = (opts){.particles = 3000, .steps = 2000, .reps = 7, .warmup = 1500, .csv = NULL};
+    *o = (opts){.particles = 3000, .steps = 2000, .reps = 7, .warmup = 3000, .csv = NULL};
     for (int k = 1; k < argc; k++) {
         const char *a = argv[k], *val = k + 1 < argc ? argv[k + 1] : NULL;
         long *dst = !strcmp(a, "--particles") ? &o->particles : !strcmp(a, "--steps") ? &o->steps

@@ -7,7 +7,9 @@
 #   RUNS=5 STEPS=2000 bench/peers/run.sh
 #
 # Environment: GRANITE (default build/granite), RUNS (3), STEPS (10000), CODES ("granite
-# liggghts lammps"), THREADS (granite's --threads, 1), WORK (a temporary folder, kept).
+# liggghts lammps"), THREADS (granite's --threads, 1), WORK (a temporary folder, kept),
+# CHECK=1: one more, untimed granite run that writes its end state, and check.py compares
+# the kinetic energies of the three codes after STEPS (a physics cross-check, not a test).
 # On a busy machine the wall time is mostly waiting for a core: then read the "cpu" columns
 # (user + sys, minus the 0-step run's), which a waiting process does not accumulate.
 # Each round runs every code once, in turn, so load that comes and goes hits all of them.
@@ -99,3 +101,12 @@ for r in $(seq 1 "$runs"); do
 done
 echo "run.sh: load after: $(uptime | sed 's/.*load average/load average/')"
 python3 "$here/summary.py" "$work/results.txt" "$n"
+if [ "${CHECK:-0}" = 1 ] && [ "$codes" = "granite liggghts lammps" ]; then
+    dur=$(python3 -c "print(repr($steps * 1e-6))")
+    "$granite" run "$here/granite_belt.cfg" --quiet --threads "$threads" \
+        --set "particles.[0].path=$work/scene/packing.csv" --set "stages.[0].duration=$dur" \
+        --set output.vtk=true -o "$work/out_check" > "$work/granite_check.log" 2>&1 ||
+        die "granite check run failed; log: $work/granite_check.log"
+    python3 "$here/check.py" "$steps" "$(ls "$work"/out_check/particles_*.vtu | sort | tail -1)" \
+        "$work/liggghts_run$runs.log" "$work/lammps_run$runs.log"
+fi

@@ -1,0 +1,11 @@
+# libFuzzer harnesses (GRANITE_FUZZ=ON, clang): the scenario parser and simulation setup,
+# the CSV particle reader and the checkpoint reader. .ci/fuzz builds and runs them; their
+# crash inputs, once fixed, go to tests/fuzz/regressions/ and are replayed by the ordinary
+# test tests/test_fuzz_regressions.c.
+foreach(name scenario csv checkpoint)
+  add_executable(fuzz_${name} fuzz_${name}.c)
+  target_link_libraries(fuzz_${name} PRIVATE granite ${MATH_LIB})
+  target_include_directories(fuzz_${name} PRIVATE ${CONFIG_INCLUDE})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(fuzz_${name} granite)
+endforeach()
