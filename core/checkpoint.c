@@ -27,7 +27,7 @@ typedef struct buf {
 
 static void put(buf *b, const void *src, size_t n)
 {
-    if (b->bad)
+    if (b->bad || n == 0)   /* src may be NULL then (a wall without contacts) */
         return;
     if (b->n + n > b->cap) {
         size_t cap = b->cap ? b->cap : 4096;
@@ -51,6 +51,8 @@ static int get(buf *b, void *dst, size_t n)
         b->bad = 1;
         return 0;
     }
+    if (n == 0)
+        return 1;
     memcpy(dst, b->p + b->at, n);
     b->at += n;
     return 1;

@@ -192,24 +192,31 @@ static void stress_csv_matches_hand_computation(void **state)
 
 /* ---- the weight of a settled pile ------------------------------------------------------ */
 
-/* 300 soft grains (E = 10 MPa, so the step is long) poured into a 0.1 m box; tsuji e = 0.3
- * takes the energy out quickly. Side-wall friction comes from SIDE_MU. */
+/* 300 soft grains (E = 10 MPa, so the step is long) poured into a 0.05 m wide column from at
+ * most 0.3 m; tsuji e = 0.1 takes the energy out. Side-wall friction comes from SIDE_MU.
+ * Which way the wall friction of a column at rest points depends on its last motion: after
+ * a rebound it points down and the floor carries more than the weight (three seeds of a
+ * static-wall version gave 0.83, 1.09 and 1.06 of it). Janssen's state is the material
+ * settling relative to the walls, so the side walls creep upwards at 10 um/s (kinetic
+ * energy ~1e-14 J per grain, below the rest threshold): with mu = 0 that changes nothing. */
 static const char *pile_fmt =
     "dimension = 2;\n"
     "gravity = [0.0, -9.81];\n"
     "materials = ( { name = \"m\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
-    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.3; };\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.1; };\n"
     "            tangential = { law = \"coulomb\"; mu = 0.5; }; };\n"
     "walls = (\n"
-    "  { name = \"AB\"; law = \"wall\"; point = [0.0, 0.0]; normal = [1.0, 0.0];\n"
+    "  { name = \"AB\"; law = \"belt\"; point = [0.0, 0.0]; normal = [1.0, 0.0];\n"
+    "    direction = [0.0, 1.0]; speed = 1.0e-5;\n"
     "    contact = { tangential = { law = \"coulomb\"; mu = %g; }; }; },\n"
     "  { name = \"BC\"; law = \"wall\"; point = [0.0, 0.0]; normal = [0.0, 1.0];\n"
-    "    measure_length = 0.1; },\n"
-    "  { name = \"CD\"; law = \"wall\"; point = [0.1, 0.0]; normal = [-1.0, 0.0];\n"
+    "    measure_length = 0.05; },\n"
+    "  { name = \"CD\"; law = \"belt\"; point = [0.05, 0.0]; normal = [-1.0, 0.0];\n"
+    "    direction = [0.0, 1.0]; speed = 1.0e-5;\n"
     "    contact = { tangential = { law = \"coulomb\"; mu = %g; }; }; }\n"
     ");\n"
     "particles = ( { generator = \"random\"; count = 300; min = [0.0, 0.0];\n"
-    "  max = [0.1, 0.25]; radius = [0.002, 0.003]; seed = 7; } );\n"
+    "  max = [0.05, 0.3]; radius = [0.002, 0.003]; seed = 7; } );\n"
     "time = { step = \"auto\"; duration = 10.0; };\n";
 
 typedef struct pile {
@@ -242,15 +249,23 @@ static pile settle(double side_mu)
     } while ((p.ke > 1e-12 || gr_sim_time(sim) < 1.0) && gr_sim_time(sim) < 4.0);
     p.t = gr_sim_time(sim);
     assert_int_equal(gr_sim_count(sim), n);   /* no grain lost through a wall */
-    for (int k = 0; k < gr_sim_wall_count(sim); k++) {
-        gr_wall_stats s;
-        assert_int_equal(gr_sim_wall_stats(sim, k, &s), GR_OK);
-        p.walls_fy += s.force[1];
-        if (!strcmp(s.name, "BC")) {
-            p.floor_fy = s.force[1];
-            p.floor_fn = s.fn;
-        } else {
-            p.side_fn += s.fn;
+    /* a pile at rest still rings (contact-network modes of a few hundred Hz at ~1e-4 m/s):
+     * the instantaneous wall loads swing by about 1 %, so they are averaged over 0.2 s,
+     * every step */
+    long steps = (long)(0.2 / gr_sim_dt(sim));
+    for (long q = 0; q < steps; q++) {
+        if (gr_sim_step(sim, 1, &d))
+            fail_msg("pile: %s", d.msg);
+        for (int k = 0; k < gr_sim_wall_count(sim); k++) {
+            gr_wall_stats s;
+            assert_int_equal(gr_sim_wall_stats(sim, k, &s), GR_OK);
+            p.walls_fy += s.force[1] / (double)steps;
+            if (!strcmp(s.name, "BC")) {
+                p.floor_fy += s.force[1] / (double)steps;
+                p.floor_fn += s.fn / (double)steps;
+            } else {
+                p.side_fn += s.fn / (double)steps;
+            }
         }
     }
     print_message("side mu %g: settled at t = %.3f s, KE/grain %.3g J, weight %.6g N, floor "
@@ -272,7 +287,10 @@ static void pile_floor_carries_weight(void **state)
 }
 
 /* with friction the side walls carry part of the weight (Janssen): the floor gets less, the
- * walls together still all of it */
+ * walls together still all of it. The column is 10 grains wide and about 3 widths tall, so
+ * the walls' share is large; in a pile wider than tall it is a few percent and its sign
+ * follows the last settling motions (a 0.1 m wide pile gave 0.974 and 1.019 of the weight
+ * on the floor in two builds that differ only in summation order). */
 static void pile_friction_walls_share_weight(void **state)
 {
     (void)state;

@@ -330,12 +330,15 @@ static void front_lines(FILE *f, const acc_table *t, const char *const *names, c
     for (int k = 0; k < nm; k++) {
         const acc_row *q = dominated_by(t, def, ms[k]);
         double fl = noise_floor(t, ms[k]);
+        char why[96] = "";
+        if (q && fl > 0)
+            snprintf(why, sizeof why, " (%s the noise floor %.3g)",
+                     def->err[ms[k]] - q->err[ms[k]] > fl ? "better by more than"
+                                                          : "a gain within", fl);
         if (q)
             fprintf(f, "- %s: the default (%.3g CPU s, error %.3g) is NOT on the front: %s %s "
-                    "costs %.3g and errs %.3g (%s the noise floor %.3g)\n", names[k],
-                    def->cost, def->err[ms[k]], q->knob, q->label, q->cost, q->err[ms[k]],
-                    def->err[ms[k]] - q->err[ms[k]] > fl ? "better by more than"
-                                                         : "a gain within", fl);
+                    "costs %.3g and errs %.3g%s\n", names[k], def->cost, def->err[ms[k]],
+                    q->knob, q->label, q->cost, q->err[ms[k]], why);
         else
             fprintf(f, "- %s: the default (%.3g CPU s, error %.3g) is on the front (no measured "
                     "point is both cheaper and more accurate)\n", names[k], def->cost,

@@ -124,7 +124,7 @@ def write_lammps_like(path, parts, xlo, xhi, yhi, density, zlo, zhi, ntypes, com
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("vtu")
-    ap.add_argument("outdir")
+    ap.add_argument("outdir", nargs="?", help="not needed with --stats")
     ap.add_argument("--tiles", type=int, default=1)
     ap.add_argument("--half", action="store_true")
     ap.add_argument("--density", type=float, default=2500.0)
@@ -135,6 +135,8 @@ def main():
     if a.stats:
         stats(a.vtu)
         return
+    if not a.outdir:
+        ap.error("OUTDIR is needed unless --stats")
     parts, xlo, xhi = arrange(load(a.vtu), a.tiles, a.half)
     if not parts:
         sys.exit("make_packing: no particles")

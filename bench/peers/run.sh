@@ -3,7 +3,7 @@
 # LIGGGHTS and LAMMPS"): the belt stage at E = 10 GPa, dt = 1e-6 s, from one fixed packing
 # (packing.csv.gz, made by prepare.sh), one core each, output off.
 #
-#   bench/peers/run.sh            # 3 interleaved rounds of 10 000 steps (~6-9 min on 2 cores)
+#   bench/peers/run.sh            # 3 interleaved rounds of 10 000 steps (~5 min on 2 cores)
 #   RUNS=5 STEPS=2000 bench/peers/run.sh
 #
 # Environment: GRANITE (default build/granite), RUNS (3), STEPS (10000), CODES ("granite
@@ -50,7 +50,7 @@ python3 "$here/make_packing.py" "$work/one.csv" "$work/one" >/dev/null
 . "$work/scene/packing.env"
 n=$N
 
-# run_one CODE SCENE_DIR STEPS TAG: one timed run; appends "code tag steps wall user rss_kb"
+# run_one CODE SCENE_DIR STEPS TAG: one timed run; appends "code tag steps wall user sys rss_kb"
 run_one() {
     local code=$1 dir=$2 s=$3 tag=$4 log=$work/$1_$4.log
     local xlo xhi

@@ -6,9 +6,9 @@
 # so every size has the same settled contact network per particle.
 #
 #   bench/scaling/run.sh                 # ~5 min on 2 cores
-#   SIZES="half 2" THREADS="1 2" RUNS=3 WORK_PS=2e7 bench/scaling/run.sh
+#   SIZES="half 2" THREADS="1 2" RUNS=3 WORK_PS=1e8 bench/scaling/run.sh
 #
-# Steps per run: WORK_PS / N particle-steps (at least MIN_STEPS, 20), so every run does the
+# Steps per run: WORK_PS (1e8) / N particle-steps (at least MIN_STEPS, 20), so every run does the
 # same work. Per (size, threads): one 0-step run (reading the packing, first neighbour list)
 # whose times are subtracted, then RUNS timed runs; sizes and thread counts are interleaved
 # in each round. Prints medians: particle-steps/s by wall time (what threads should raise)
@@ -22,7 +22,7 @@ granite=${GRANITE:-$root/build/granite}
 sizes=${SIZES:-half 2 8 32}
 thread_list=${THREADS:-1 2}
 runs=${RUNS:-3}
-work_ps=${WORK_PS:-2e7}
+work_ps=${WORK_PS:-1e8}
 min_steps=${MIN_STEPS:-20}
 work=${WORK:-$(mktemp -d /tmp/granite-scaling.XXXXXX)}
 TIME=/usr/bin/time
