@@ -2,6 +2,7 @@
  *
  *   bench_accuracy [--quick] [--out DIR] [--only collisions|scene] [--plot-only]
  *                  [--scenario FILE] [--loading S] [--reps N] [--e-ref PA] [--jobs N]
+ *                  [--floors N]
  *
  * Writes DIR/collisions.csv, DIR/scene.csv (the numbers), DIR/collisions.png,
  * DIR/scene.png (the diagrams) and DIR/summary.md (tables, and whether the default preset
@@ -272,8 +273,8 @@ static void make_panel(wp_panel *p, const acc_table *t, const curve_def *cs, int
     double fl = noise_floor(t, m);
     if (fl > 0) {
         p->floor = fl;
-        snprintf(p->floor_label, sizeof p->floor_label, "noise floor (default vs itself, "
-                 "step +-1e-6)");
+        snprintf(p->floor_label, sizeof p->floor_label, "noise floor (RMS, default vs itself, "
+                 "step +-1e-6..)");
     }
 }
 
@@ -449,11 +450,13 @@ static int usage(void)
     fprintf(stderr,
             "usage: bench_accuracy [--quick] [--out DIR] [--only collisions|scene] [--plot-only]\n"
             "                      [--scenario FILE] [--loading S] [--reps N] [--e-ref PA] [--jobs N]\n"
+            "                      [--floors N]\n"
             "  --quick      reduced pass: reference and top of the E ladder at 1e9 Pa (not 1e10)\n"
             "  --e-ref PA   the reference modulus and top of the E ladder (default 1e10)\n"
             "  --loading S  seconds of loading per scene run (default 3; the averages take the\n"
             "               second half)\n"
             "  --jobs N     scene runs at a time, as forked processes (default 2)\n"
+            "  --floors N   replicas of the default for the noise floor (default 6)\n"
             "  --out DIR    results folder (default: bench-accuracy-results)\n");
     return 2;
 }
@@ -464,7 +467,7 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
     snprintf(scen, sizeof scen, "%s/scenarios/belt_vortex_small.cfg", GR_SOURCE_DIR);
     *o = (acc_opts){.out = "bench-accuracy-results", .scenario = scen, .collisions = 1,
                     .scene = 1, .e_ref = ACC_E_PAPER, .f_ref = 0.05, .loading = 3.0,
-                    .v_impact = 0.1, .v_match = 0.05, .reps = 5, .jobs = 2};
+                    .v_impact = 0.1, .v_match = 0.05, .reps = 5, .jobs = 2, .floors = 6};
     *plot_only = 0;
     for (int k = 1; k < argc; k++) {
         const char *a = argv[k], *v = k + 1 < argc ? argv[k + 1] : NULL;
@@ -480,6 +483,8 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
             o->loading = strtod(argv[++k], NULL);
         else if (!strcmp(a, "--e-ref") && v)
             o->e_ref = strtod(argv[++k], NULL);
+        else if (!strcmp(a, "--floors") && v)
+            o->floors = atoi(argv[++k]);
         else if (!strcmp(a, "--jobs") && v)
             o->jobs = atoi(argv[++k]);
         else if (!strcmp(a, "--reps") && v)
@@ -491,7 +496,7 @@ static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
         else
             return usage();
     }
-    return o->loading > 0 && o->e_ref > 0 && o->jobs >= 1 ? 0 : usage();
+    return o->loading > 0 && o->e_ref > 0 && o->jobs >= 1 && o->floors >= 0 ? 0 : usage();
 }
 
 int main(int argc, char **argv)

@@ -39,6 +39,7 @@ typedef struct acc_opts {
     double v_match;           /* speed at which linear k_n and rolling b's mu_r are matched */
     int reps;                 /* collision study: timing repetitions (median) */
     int jobs;                 /* scene runs at a time (forked workers) */
+    int floors;               /* replicas of the default that measure the noise floor */
 } acc_opts;
 
 /* the fast default of `granite run` (scenarios/belt_vortex.cfg) */

@@ -16,8 +16,9 @@
  *   - the velocity field: particle velocities binned on a 10 x 5 grid of 2 cm cells, averaged
  *     over samples every 5 ms; error = relative L2 norm of the difference of the fields.
  * The reference is e_ref at time.fraction f_ref; the noise floor is the default preset
- * against itself with the step changed by one part in a million (granular flow is chaotic,
- * so any change of the step decorrelates the grains: errors below that floor say nothing). */
+ * against itself with the step changed by a few parts in a million, o->floors times
+ * (granular flow is chaotic, so any change of the step decorrelates the grains: errors below
+ * that floor say nothing). */
 #include "accuracy.h"
 
 #include <math.h>
@@ -484,11 +485,13 @@ static int build_variants(const acc_opts *o, variant *vs)
     }
     vs[nv] = def, vs[nv].knob = "integrator", vs[nv].integrator = "euler";
     snprintf(vs[nv++].label, sizeof vs->label, "euler");
-    /* the floor: the default against itself with the step one part in a million off */
-    for (int k = 0; k < 2; k++) {
+    /* the floor: the default against itself with the step a few parts in a million off;
+     * each replica is one sample of the chaotic spread, so several are taken */
+    for (int k = 0; k < o->floors && nv < 60; k++) {
+        double d = 1e-6 * (k / 2 + 1) * (k % 2 ? -1 : 1);
         vs[nv] = def, vs[nv].knob = "floor";
-        vs[nv].fraction = ACC_F_DEFAULT * (k ? 1 - 1e-6 : 1 + 1e-6);
-        snprintf(vs[nv++].label, sizeof vs->label, k ? "dt-1e-6" : "dt+1e-6");
+        vs[nv].fraction = ACC_F_DEFAULT * (1 + d);
+        snprintf(vs[nv++].label, sizeof vs->label, "dt%+.0e", d);
     }
     return nv;
 }
