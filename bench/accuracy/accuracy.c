@@ -223,6 +223,15 @@ static double noise_floor(const acc_table *t, int m)
     return n ? sqrt(s / n) : 0;
 }
 
+/* Resolution of a metric: twice its noise floor. The floor is the RMS difference between
+ * replicas of the default, and two errors measured against the same reference differ by
+ * about that much already when the runs are replicas of each other (euler, which is the
+ * same scheme, shows it), so only a difference beyond twice the floor is a finding. */
+static double resolution(const acc_table *t, int m)
+{
+    return 2 * noise_floor(t, m);
+}
+
 typedef struct curve_def {
     const char *knob, *name;
     int lines, with_default;
@@ -330,10 +339,10 @@ static void front_lines(FILE *f, const acc_table *t, const char *const *names, c
         return;
     for (int k = 0; k < nm; k++) {
         const acc_row *q = dominated_by(t, def, ms[k]);
-        double fl = noise_floor(t, ms[k]);
+        double fl = resolution(t, ms[k]);
         char why[96] = "";
         if (q && fl > 0)
-            snprintf(why, sizeof why, " (%s the noise floor %.3g)",
+            snprintf(why, sizeof why, " (%s twice the noise floor, %.3g)",
                      def->err[ms[k]] - q->err[ms[k]] > fl ? "better by more than"
                                                           : "a gain within", fl);
         if (q)
@@ -347,10 +356,9 @@ static void front_lines(FILE *f, const acc_table *t, const char *const *names, c
     }
 }
 
-/* All metrics at once, at the measurement's resolution (the noise floor of each metric):
- * q beats the default if it costs no more, is not worse by more than the floor in any
- * metric and better by more than the floor in one; q matches it if it is cheaper and within
- * the floor in every metric. */
+/* All metrics at once, at the measurement's resolution: q beats the default if it costs
+ * no more, is not worse beyond the resolution in any metric and better beyond it in one; q
+ * matches it if it is cheaper and within the resolution in every metric. */
 static void joint_lines(FILE *f, const acc_table *t, const int *ms, int nm)
 {
     const acc_row *def = find(t, "default");
@@ -363,7 +371,7 @@ static void joint_lines(FILE *f, const acc_table *t, const int *ms, int nm)
             continue;
         int worse = 0, better = 0, same = 1;
         for (int k = 0; k < nm; k++) {
-            double fl = noise_floor(t, ms[k]), dq = q->err[ms[k]], dd = def->err[ms[k]];
+            double fl = resolution(t, ms[k]), dq = q->err[ms[k]], dd = def->err[ms[k]];
             if (!isfinite(dq) || dq > dd + fl)
                 worse = 1;
             if (dq < dd - fl)
@@ -372,18 +380,18 @@ static void joint_lines(FILE *f, const acc_table *t, const int *ms, int nm)
                 same = 0;
         }
         if (!worse && better) {
-            fprintf(f, "- all metrics: %s %s (%.3g CPU s) beats the default beyond the noise\n",
-                    q->knob, q->label, q->cost);
+            fprintf(f, "- all metrics: %s %s (%.3g CPU s) beats the default beyond twice the "
+                    "noise floor\n", q->knob, q->label, q->cost);
             beaten = 1;
         } else if (same && q->cost < def->cost) {
-            fprintf(f, "- all metrics: %s %s (%.3g CPU s, %.0f%% cheaper) is within the noise "
-                    "floor of the default in every metric\n", q->knob, q->label, q->cost,
+            fprintf(f, "- all metrics: %s %s (%.3g CPU s, %.0f%% cheaper) is within twice the "
+                    "noise floor of the default in every metric\n", q->knob, q->label, q->cost,
                     100 * (1 - q->cost / def->cost));
         }
     }
     if (!beaten)
         fprintf(f, "- all metrics: no measured point beats the default at its cost or less "
-                "(beyond the noise floor): it is on the joint front\n");
+                "(beyond twice the noise floor): it is on the joint front\n");
 }
 
 static void table(FILE *f, const acc_table *t, const char *cost, const char *const *en,
@@ -435,7 +443,7 @@ static void summary(const char *dir, const acc_table *ct, const acc_table *st)
         fprintf(f, "\n");
         front_lines(f, st, names, fm, 3);
         joint_lines(f, st, fm, 3);
-        fprintf(f, "\nNoise floor (RMS of the floor rows):");
+        fprintf(f, "\nNoise floor (RMS of the floor rows; the resolution is twice it):");
         for (int k = 0; k < 3; k++)
             fprintf(f, " %s %.3g;", names[k], noise_floor(st, fm[k]));
         fprintf(f, "\n");
