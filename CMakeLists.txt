@@ -12,8 +12,14 @@ option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(GRANITE_TESTS "Build the test suite" ON)
 option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no dlopen; for bench/plugin_abi)" OFF)
 
-# -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls
-add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno)
+# -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls.
+# -fno-trapping-math: nothing reads the floating-point exception flags either, and without
+# it GCC will not turn the contact loops' selects into vector code (docs/performance.md).
+add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno
+                    -fno-trapping-math)
+# The default build keeps its debug info but optimises like Release: -O3 vectorises the
+# plugin batches, which -O2 leaves scalar (measured in docs/performance.md).
+add_compile_options($<$<CONFIG:RelWithDebInfo>:-O3>)
 # GRANITE_FUZZ (clang only): libFuzzer harnesses under tests/fuzz, with the whole build
 # instrumented for coverage and ASan + UBSan; .ci/fuzz builds and runs them
 option(GRANITE_FUZZ "Build the libFuzzer harnesses (tests/fuzz; needs clang)" OFF)

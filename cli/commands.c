@@ -362,9 +362,12 @@ static const char *type_name(gr_param_type t)
 
 static void show_plugin(const gr_plugin *p, const char *file)
 {
-    printf("%s plugin '%s' %s\n  %s\n  file: %s\n  ABI %u.%u, history %zu bytes per contact\n",
+    printf("%s plugin '%s' %s\n  %s\n  file: %s\n  ABI %u.%u, history %zu bytes per contact",
            gr_kind_name(p->kind), p->name, p->version, p->summary, file, p->abi_major,
            p->abi_minor, p->state_size);
+    if (gr_plugin_state_bytes(p, 2) != p->state_size)
+        printf(" (%zu in 2D)", gr_plugin_state_bytes(p, 2));
+    printf("\n");
     printf("parameters:\n");
     for (int k = 0; p->params && p->params[k].name; k++) {
         const gr_param_spec *s = &p->params[k];

@@ -803,7 +803,8 @@ static void check_plugin(checker *ck, const gr_plugin *p, const items *given)
             if (p->kind == GR_KIND_BOUNDARY) {
                 check_boundary(ck, p, gr_instance_self(in), dim);
             } else {
-                law lw = {p, gr_instance_self(in), dim, (p->state_size + 7) & ~(size_t)7};
+                law lw = {p, gr_instance_self(in), dim,
+                          (gr_plugin_state_bytes(p, dim) + 7) & ~(size_t)7};
                 check_law(ck, &lw);
             }
         }

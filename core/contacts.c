@@ -55,8 +55,8 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
     b->dt = sim->dt;
     b->time = sim->time;
     zero_outputs(bb, n, sim->dim);
-    for (size_t k = 0; k < n && S; k++)
-        memcpy(bb->hist + k * S, bb->home[k], S);
+    if (S)
+        gr_hist_gather(bb, n, S);
     /* guard steps only (core/guards.c): inputs sane, and which slot made a non-finite value */
     if (sim->guard_now && gr_guard_inputs(sim, bb, n, d))
         return d->status;
@@ -73,37 +73,70 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
         if (sim->guard_now && gr_guard_outputs(sim, bb, sl, s, n, d))
             return d->status;
     }
-    for (size_t k = 0; k < n && S; k++)
-        memcpy(bb->home[k], bb->hist + k * S, S);
+    if (S)
+        gr_hist_scatter(bb, n, S);
     return GR_OK;
 }
 
-/* n x v for the torque of a tangential force; 2D keeps only the z component */
-static void apply_pairs(const gr_sim *sim, const gr_batch_buf *bb, size_t n, double *const *f,
-                        double *const *t)
+/* Contact history moves between the pair list and the batch a word at a time: state sizes
+ * are multiples of 8 bytes, and a call to memcpy per contact cost more than the copy. */
+static inline void copy_words(unsigned char *dst, const unsigned char *src, size_t S)
 {
-    const gr_particles *p = &sim->p;
-    int dim = sim->dim;
+    for (size_t w = 0; w < S; w += 8)
+        memcpy(dst + w, src + w, 8);
+}
+
+void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S)
+{
+    for (size_t k = 0; k < n; k++)
+        copy_words(bb->hist + k * S, bb->home[k], S);
+}
+
+void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S)
+{
+    for (size_t k = 0; k < n; k++)
+        copy_words(bb->home[k], bb->hist + k * S, S);
+}
+
+/* Forces and torques of n pair contacts into f and t: i gets F and j -F; the torque of the
+ * tangential force is -arm (n x ft). 2D keeps only its z component. */
+static void apply_pairs2(const gr_batch_buf *bb, size_t n, bool rot, double *const *f,
+                         double *const *t)
+{
+    double *restrict fx = f[0], *restrict fy = f[1], *restrict tz = rot ? t[2] : NULL;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
-        double F[3] = {0};
-        for (int a = 0; a < dim; a++) {
+        double nx = bb->nrm[0][k], ny = bb->nrm[1][k];
+        double ftx = bb->ft[0][k], fty = bb->ft[1][k];
+        double Fx = bb->fn[k] * nx + ftx, Fy = bb->fn[k] * ny + fty;
+        fx[i] += Fx;
+        fy[i] += Fy;
+        fx[j] -= Fx;
+        fy[j] -= Fy;
+        if (tz) {
+            double c = nx * fty - ny * ftx, mr = bb->mr[2][k];
+            tz[i] += -bb->arm_i[k] * c + mr;
+            tz[j] += -bb->arm_j[k] * c - mr;
+        }
+    }
+}
+
+static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, double *const *f,
+                         double *const *t)
+{
+    for (size_t k = 0; k < n; k++) {
+        int32_t i = bb->i[k], j = bb->j[k];
+        double F[3];
+        for (int a = 0; a < 3; a++) {
             F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
             f[a][i] += F[a];
             f[a][j] -= F[a];
         }
-        if (!p->rot)
+        if (!rot)
             continue;
-        const double nx = bb->nrm[0][k], ny = bb->nrm[1][k];
-        const double fx = bb->ft[0][k], fy = bb->ft[1][k];
-        if (dim == 2) {
-            double c = nx * fy - ny * fx;
-            t[2][i] += -bb->arm_i[k] * c + bb->mr[2][k];
-            t[2][j] += -bb->arm_j[k] * c - bb->mr[2][k];
-            continue;
-        }
-        const double nz = bb->nrm[2][k], fz = bb->ft[2][k];
-        double c[3] = {ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx};
+        double c[3];
+        gr_cross(c, (double[3]){bb->nrm[0][k], bb->nrm[1][k], bb->nrm[2][k]},
+                 (double[3]){bb->ft[0][k], bb->ft[1][k], bb->ft[2][k]});
         for (int a = 0; a < 3; a++) {
             t[a][i] += -bb->arm_i[k] * c[a] + bb->mr[a][k];
             t[a][j] += -bb->arm_j[k] * c[a] - bb->mr[a][k];
@@ -111,52 +144,113 @@ static void apply_pairs(const gr_sim *sim, const gr_batch_buf *bb, size_t n, dou
     }
 }
 
-/* Fill batch entry k for the pair (i, j) with unit normal n (j -> i) and overlap delta. */
-static void fill_pair(const gr_sim *sim, gr_batch_buf *bb, size_t k, int32_t i, int32_t j,
-                      const double *n, double delta)
+/* Geometry of the n pairs (bb->i, bb->j) of a 2D batch: unit normal j -> i, overlap,
+ * lever arms, effective radius and mass, and relative velocities. Branch-free (selects
+ * only) so that the compiler can vectorise it. 'rot' and 'vt' are literals at the call
+ * sites, so each variant folds its tests away. */
+__attribute__((always_inline)) static inline void geom2(const gr_particles *p,
+                                                       gr_batch_buf *restrict bb, size_t n, bool rot,
+                         bool vt, bool inertia)
+{
+    const double *restrict x = p->x[0], *restrict y = p->x[1];
+    const double *restrict vx = p->v[0], *restrict vy = p->v[1];
+    const double *restrict r = p->r, *restrict m = p->m;
+    const double *restrict w = rot ? p->w[2] : NULL, *restrict ii = p->inv_i;
+    const int32_t *restrict mat = p->mat;
+    for (size_t k = 0; k < n; k++) {
+        int32_t i = bb->i[k], j = bb->j[k];
+        double dx = x[i] - x[j], dy = y[i] - y[j];
+        double dist = sqrt(dx * dx + dy * dy);
+        double inv = 1.0 / (dist > 0 ? dist : 1.0);
+        /* coincident centres: push apart along "up" */
+        double nx = dist > 0 ? dx * inv : 0.0, ny = dist > 0 ? dy * inv : 1.0;
+        double ri = r[i], rj = r[j], delta = ri + rj - dist;
+        double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
+        bb->mi[k] = mat[i];
+        bb->mj[k] = mat[j];
+        bb->nrm[0][k] = nx;
+        bb->nrm[1][k] = ny;
+        bb->delta[k] = delta;
+        bb->arm_i[k] = ai;
+        bb->arm_j[k] = aj;
+        bb->reff[k] = ri * rj / (ri + rj);
+        bb->meff[k] = m[i] * m[j] / (m[i] + m[j]);
+        double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j];
+        double vn = dvx * nx + dvy * ny;
+        bb->vn[k] = vn;
+        if (inertia)
+            bb->ieff[k] = 1.0 / (ii[i] + ii[j]);
+        double s = 0;
+        if (rot) {
+            s = ai * w[i] + aj * w[j];
+            bb->wr[2][k] = w[i] - w[j];
+        }
+        if (vt) {   /* v_rel = dv - s z x n = dv + s (n_y, -n_x), minus its normal part */
+            bb->vt[0][k] = dvx + s * ny - vn * nx;
+            bb->vt[1][k] = dvy - s * nx - vn * ny;
+        }
+    }
+}
+
+static void geom2_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
 {
     const gr_particles *p = &sim->p;
-    int dim = sim->dim;
     uint32_t needs = sim->chain.needs;
-    bb->i[k] = i;
-    bb->j[k] = j;
-    bb->mi[k] = p->mat[i];
-    bb->mj[k] = p->mat[j];
-    bb->delta[k] = delta;
-    double ai = p->r[i] - 0.5 * delta, aj = p->r[j] - 0.5 * delta;
-    bb->arm_i[k] = ai;
-    bb->arm_j[k] = aj;
-    bb->reff[k] = p->r[i] * p->r[j] / (p->r[i] + p->r[j]);
-    bb->meff[k] = p->m[i] * p->m[j] / (p->m[i] + p->m[j]);
-    double dv[3] = {0}, vn = 0;
-    for (int a = 0; a < dim; a++) {
-        bb->nrm[a][k] = n[a];
-        dv[a] = p->v[a][i] - p->v[a][j];
-        vn += dv[a] * n[a];
-    }
-    bb->vn[k] = vn;
-    if (p->rot && (needs & GR_NEED_INERTIA))
-        bb->ieff[k] = 1.0 / (p->inv_i[i] + p->inv_i[j]);
-    if (dim == 2) {
-        double s = p->rot ? ai * p->w[2][i] + aj * p->w[2][j] : 0;
-        if (p->rot)
-            bb->wr[2][k] = p->w[2][i] - p->w[2][j];
-        /* v_rel = dv - s z x n = dv + s (n_y, -n_x) */
-        double vx = dv[0] + s * n[1], vy = dv[1] - s * n[0];
-        bb->vt[0][k] = vx - vn * n[0];
-        bb->vt[1][k] = vy - vn * n[1];
-        return;
-    }
-    double s[3] = {0};
-    if (p->rot)
+    bool vt = needs & GR_NEED_VT, inertia = p->rot && (needs & GR_NEED_INERTIA);
+    if (p->rot && vt && !inertia)
+        geom2(p, bb, n, true, true, false);
+    else if (!p->rot && !vt)
+        geom2(p, bb, n, false, false, false);
+    else
+        geom2(p, bb, n, p->rot, vt, inertia);
+}
+
+/* 3D: the same quantities with a 3-component spin */
+static void geom3(const gr_sim *sim, gr_batch_buf *bb, size_t n)
+{
+    const gr_particles *p = &sim->p;
+    uint32_t needs = sim->chain.needs;
+    for (size_t k = 0; k < n; k++) {
+        int32_t i = bb->i[k], j = bb->j[k];
+        double dx[3], r2 = 0;
         for (int a = 0; a < 3; a++) {
-            s[a] = ai * p->w[a][i] + aj * p->w[a][j];
-            bb->wr[a][k] = p->w[a][i] - p->w[a][j];
+            dx[a] = p->x[a][i] - p->x[a][j];
+            r2 += dx[a] * dx[a];
         }
-    double sxn[3] = {s[1] * n[2] - s[2] * n[1], s[2] * n[0] - s[0] * n[2],
-                     s[0] * n[1] - s[1] * n[0]};
-    for (int a = 0; a < 3; a++)
-        bb->vt[a][k] = dv[a] - sxn[a] - vn * n[a];
+        double dist = sqrt(r2), inv = dist > 0 ? 1.0 / dist : 0;
+        double nv[3] = {dx[0] * inv, dx[1] * inv, dx[2] * inv};
+        if (dist == 0)
+            nv[2] = 1;
+        double delta = p->r[i] + p->r[j] - dist;
+        double ai = p->r[i] - 0.5 * delta, aj = p->r[j] - 0.5 * delta;
+        bb->mi[k] = p->mat[i];
+        bb->mj[k] = p->mat[j];
+        bb->delta[k] = delta;
+        bb->arm_i[k] = ai;
+        bb->arm_j[k] = aj;
+        bb->reff[k] = p->r[i] * p->r[j] / (p->r[i] + p->r[j]);
+        bb->meff[k] = p->m[i] * p->m[j] / (p->m[i] + p->m[j]);
+        double dv[3], vn = 0, s[3] = {0};
+        for (int a = 0; a < 3; a++) {
+            bb->nrm[a][k] = nv[a];
+            dv[a] = p->v[a][i] - p->v[a][j];
+            vn += dv[a] * nv[a];
+        }
+        bb->vn[k] = vn;
+        if (p->rot && (needs & GR_NEED_INERTIA))
+            bb->ieff[k] = 1.0 / (p->inv_i[i] + p->inv_i[j]);
+        if (p->rot)
+            for (int a = 0; a < 3; a++) {
+                s[a] = ai * p->w[a][i] + aj * p->w[a][j];
+                bb->wr[a][k] = p->w[a][i] - p->w[a][j];
+            }
+        if (!(needs & GR_NEED_VT))
+            continue;
+        double sxn[3];
+        gr_cross(sxn, s, nv);
+        for (int a = 0; a < 3; a++)
+            bb->vt[a][k] = dv[a] - sxn[a] - vn * nv[a];
+    }
 }
 
 typedef struct range_out {
@@ -164,55 +258,66 @@ typedef struct range_out {
     size_t ncontact;
 } range_out;
 
-static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n, range_out *o, gr_diag *d)
+/* kept out of line: inlined, it crowded the scan loop's registers */
+__attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n, range_out *o, gr_diag *d)
 {
     if (!n)
         return GR_OK;
+    if (sim->dim == 2)
+        geom2_any(sim, bb, n);
+    else
+        geom3(sim, bb, n);
     int rc = gr_batch_run(sim, bb, &sim->chain, n, d);
-    if (!rc)
-        apply_pairs(sim, bb, n, o->f, o->t);
-    return rc;
+    if (rc)
+        return rc;
+    if (sim->dim == 2)
+        apply_pairs2(bb, n, sim->p.rot, o->f, o->t);
+    else
+        apply_pairs3(bb, n, sim->p.rot, o->f, o->t);
+    return GR_OK;
 }
 
-/* the pairs of rows [r0, r1): geometry, batches through the chain, forces into o */
+/* The pairs of rows [r0, r1) that touch go into batches (indices only; flush_pairs computes
+ * the rest), pairs that stopped touching forget their history. */
 static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o,
                        gr_diag *d)
 {
     const gr_particles *p = &sim->p;
     gr_neigh *nb = &sim->nb;
-    size_t S = sim->chain.state_size, used = 0;
-    const int dim = sim->dim;
+    const size_t S = sim->chain.state_size;
+    const bool d3 = sim->dim == 3;
+    const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
     const double *restrict r = p->r;
+    const int32_t *restrict nj = nb->j;
+    unsigned char *restrict touch = nb->touch;
+    size_t used = 0;
     bb->wall = -1;
-    for (size_t i = r0; i < r1; i++)
+    for (size_t i = r0; i < r1; i++) {
+        const double xi = x[i], yi = y[i], zi = d3 ? z[i] : 0, ri = r[i];
         for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
-            int32_t j = nb->j[k];
-            double dx[3] = {0}, r2 = 0, rs = r[i] + r[j];
-            for (int a = 0; a < dim; a++) {
-                dx[a] = p->x[a][i] - p->x[a][j];
-                r2 += dx[a] * dx[a];
-            }
-            if (r2 >= rs * rs) {
-                if (nb->touch[k] && S)
-                    memset(nb->hist + k * S, 0, S);   /* contact ended: history forgotten */
-                nb->touch[k] = 0;
-                continue;
-            }
-            nb->touch[k] = 1;
-            double dist = sqrt(r2), inv = dist > 0 ? 1.0 / dist : 0;
-            double n[3] = {dx[0] * inv, dx[1] * inv, dx[2] * inv};
-            if (dist == 0)
-                n[dim - 1] = 1;   /* coincident centres: push apart along "up" */
-            fill_pair(sim, bb, used, (int32_t)i, j, n, rs - dist);
-            bb->home[used++] = nb->hist + k * S;
-            o->ncontact++;
+            int32_t j = nj[k];
+            double dx = xi - x[j], dy = yi - y[j], dz = d3 ? zi - z[j] : 0;
+            double rs = ri + r[j];
+            /* written without a branch on the contact test, which about half the pairs
+             * pass in a dense pack: the entry is always written and kept only if touching */
+            unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
+            if (touch[k] > in && S)
+                memset(nb->hist + k * S, 0, S);   /* contact ended: history forgotten */
+            touch[k] = in;
+            bb->i[used] = (int32_t)i;
+            bb->j[used] = j;
+            bb->home[used] = nb->hist + k * S;
+            used += in;
             if (used == GR_BATCH) {
                 int rc = flush_pairs(sim, bb, used, o, d);
                 if (rc)
                     return rc;
+                o->ncontact += used;
                 used = 0;
             }
         }
+    }
+    o->ncontact += used;
     return flush_pairs(sim, bb, used, o, d);
 }
 

@@ -13,6 +13,14 @@
 #define GR_MAX_THREADS 16
 #define GR_SLOTS 4            /* normal, damping, tangential, rolling */
 
+/* c = a x b */
+static inline void gr_cross(double c[3], const double a[3], const double b[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 int gr_diag_prefix(gr_diag *d, const char *fmt, ...);   /* prepends "fmt: " to d->msg */
 void *gr_xcalloc(size_t n, size_t size);                 /* NULL only on overflow/OOM */
 
@@ -97,7 +105,9 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
 int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
                      gr_diag *d);
 int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d);
-bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
+/* true when the list does not fit the particles (none yet, other count), or with moves
+ * when some particle has moved more than half the skin since the build */
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p, bool moves);
 void gr_neigh_free(gr_neigh *nb);
 
 /* ---- walls ---------------------------------------------------------------------------- */
@@ -121,6 +131,14 @@ typedef struct gr_wall {
     gr_wall_stats stats;
     double floor_level;
     long escaped;              /* particles deleted after escaping through it, whole run */
+    /* a fixed boundary (ops->fixed) is asked only about its candidates: the particles
+     * within a skin of it at the neighbour build numbered cand_build (core/walls.c) */
+    bool fixed;
+    bool cand_ok;
+    size_t cand_build;
+    int32_t *cand;
+    size_t ncand;
+    double *cx[3], *cr;        /* the candidates' positions and radii, gathered each step */
 } gr_wall;
 
 /* ---- the simulation ------------------------------------------------------------------- */
@@ -233,6 +251,10 @@ int gr_material_index(const gr_sim *sim, const config_setting_t *g, int *out, gr
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
 int gr_walls_create(gr_sim *sim, gr_diag *d);
 int gr_walls_compute(gr_sim *sim, gr_diag *d);
+/* the particles changed wholesale (removal, a loaded state, a stage's wall overrides):
+ * fixed walls find their candidates again before the next contacts */
+void gr_walls_invalidate(gr_sim *sim);
+void gr_wall_candidates_free(gr_wall *w);
 void gr_walls_free(gr_sim *sim);
 int gr_walls_escapes(gr_sim *sim, long step, gr_diag *d);
 int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d);
@@ -241,6 +263,9 @@ int gr_generate_particles(gr_sim *sim, gr_diag *d);
 void gr_batch_bind(gr_batch_buf *bb, int dim);
 int gr_pairs_compute(gr_sim *sim, gr_diag *d);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
+/* history of the n batch entries between bb->hist and where each lives (bb->home) */
+void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S);
+void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S);
 int gr_output_open(gr_sim *sim, gr_diag *d);
 int gr_output_write(gr_sim *sim, gr_diag *d);
 void gr_output_close(gr_sim *sim);

@@ -82,6 +82,9 @@ static int check_desc(const gr_plugin *p, const char *file, gr_diag *d)
                            "least %zu bytes)", file, p->struct_size, p->abi_major, p->abi_minor,
                            need);
     const char *name = p->name ? p->name : "(no name)";
+    if (gr_plugin_state_bytes(p, 2) > p->state_size)
+        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: plugin '%s': state_size_2d %zu is larger "
+                           "than state_size %zu", file, name, p->state_size_2d, p->state_size);
     if ((unsigned)p->kind >= GR_KIND_COUNT)
         return gr_diag_set(d, GR_ERR_PLUGIN, "%s: plugin '%s' has unknown kind %d", file, name,
                            (int)p->kind);

@@ -207,10 +207,12 @@ nomem:
                        "particles)", p->n);
 }
 
-bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p)
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p, bool moves)
 {
     if (!nb->start || nb->nrows != p->n)
         return true;
+    if (!moves)   /* the caller has tested the displacements itself */
+        return false;
     double lim = 0.25 * nb->skin * nb->skin;
     for (size_t i = 0; i < p->n; i++) {
         double r2 = 0;

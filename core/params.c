@@ -328,7 +328,7 @@ int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain
         if (!pl)
             continue;
         ch->slot[s].state_offset = off;
-        off += (pl->state_size + 7) & ~(size_t)7;
+        off += (gr_plugin_state_bytes(pl, ctx->dim) + 7) & ~(size_t)7;
         ch->needs |= pl->needs;
         ch->provides |= pl->provides;
     }

@@ -467,6 +467,7 @@ void gr_sim_destroy(gr_sim *sim)
         free(w->name);
         free(w->keys);
         free(w->hist);
+        gr_wall_candidates_free(w);
     }
     free(sim->walls);
     gr_chain_release(&sim->chain, true, NULL);
@@ -548,6 +549,7 @@ int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d)
         if (rc)
             return rc;
     }
+    gr_walls_invalidate(sim);   /* a wall may have moved: find its candidates again */
     return GR_OK;
 }
 

@@ -44,34 +44,113 @@ int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
     return rc;
 }
 
-static void kick(gr_sim *sim, double h)
+/* ---- the per-particle passes of a step ------------------------------------------------ */
+/* Each is a loop over a slice of the particles, run by every worker of the pool on its own
+ * slice (or by the caller alone), so they scale with the threads like the pair pass. */
+
+typedef struct step_job {
+    gr_sim *sim;
+    double h, dt;
+    int nw;
+    bool moved[GR_MAX_THREADS];
+} step_job;
+
+static void slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi)
 {
-    gr_particles *p = &sim->p;
-    for (int a = 0; a < sim->dim; a++) {
+    *lo = n * (size_t)w / (size_t)nw;
+    *hi = n * (size_t)(w + 1) / (size_t)nw;
+}
+
+static void run_slices(gr_sim *sim, void (*fn)(void *, int), step_job *j)
+{
+    j->sim = sim;
+    j->nw = sim->pool ? sim->nthreads : 1;
+    if (sim->pool)
+        gr_pool_run(sim->pool, fn, j);
+    else
+        fn(j, 0);
+}
+
+static void kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
+{
+    for (int a = 0; a < dim; a++) {
         double *restrict v = p->v[a];
         const double *restrict f = p->f[a], *restrict im = p->inv_m;
-        for (size_t i = 0; i < p->n; i++)
+        for (size_t i = lo; i < hi; i++)
             v[i] += h * f[i] * im[i];
     }
     if (!p->rot)
         return;
-    for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++) {
+    for (int a = dim == 2 ? 2 : 0; a < 3; a++) {
         double *restrict w = p->w[a];
         const double *restrict t = p->t[a], *restrict ii = p->inv_i;
-        for (size_t i = 0; i < p->n; i++)
+        for (size_t i = lo; i < hi; i++)
             w[i] += h * t[i] * ii[i];
     }
 }
 
-static void drift(gr_sim *sim, double h)
+/* The kick that starts a step (half of it for velocity Verlet, all of it for symplectic
+ * Euler), the drift, and the force arrays set to gravity alone for the force pass that
+ * follows: the old forces have no reader left once the kick has used them. Also notes
+ * whether some particle moved more than half the skin since the last neighbour build. */
+static void advance_job(void *arg, int w)
 {
+    step_job *j = arg;
+    gr_sim *sim = j->sim;
     gr_particles *p = &sim->p;
+    size_t lo, hi;
+    slice_of(p->n, w, j->nw, &lo, &hi);
+    kick_slice(p, sim->dim, j->h, lo, hi);
     for (int a = 0; a < sim->dim; a++) {
-        double *restrict x = p->x[a];
-        const double *restrict v = p->v[a];
-        for (size_t i = 0; i < p->n; i++)
-            x[i] += h * v[i];
+        double *restrict x = p->x[a], *restrict f = p->f[a];
+        const double *restrict v = p->v[a], *restrict m = p->m;
+        const double g = sim->gravity[a], dt = j->dt;
+        for (size_t i = lo; i < hi; i++) {
+            x[i] += dt * v[i];
+            f[i] = m[i] * g;
+        }
     }
+    const double lim = 0.25 * sim->nb.skin * sim->nb.skin;
+    const double *restrict x = p->x[0], *restrict y = p->x[1];
+    const double *restrict z = sim->dim == 3 ? p->x[2] : p->x[0];
+    const double *restrict x0 = p->x0[0], *restrict y0 = p->x0[1];
+    const double *restrict z0 = sim->dim == 3 ? p->x0[2] : p->x0[0];
+    const double zon = sim->dim == 3;   /* 2D: the z term is multiplied away */
+    bool moved = false;
+    for (size_t i = lo; i < hi; i++) {
+        double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = zon * (z[i] - z0[i]);
+        moved |= dx * dx + dy * dy + dz * dz > lim;
+    }
+    if (p->rot)
+        for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
+            memset(p->t[a] + lo, 0, (hi - lo) * sizeof(double));
+    j->moved[w] = moved;
+}
+
+static void kick_job(void *arg, int w)
+{
+    step_job *j = arg;
+    size_t lo, hi;
+    slice_of(j->sim->p.n, w, j->nw, &lo, &hi);
+    kick_slice(&j->sim->p, j->sim->dim, j->h, lo, hi);
+}
+
+static void kick(gr_sim *sim, double h)
+{
+    step_job j = {.h = h};
+    run_slices(sim, kick_job, &j);
+}
+
+/* returns whether the neighbour list must be rebuilt for the new positions */
+static bool advance(gr_sim *sim, double h, double dt)
+{
+    step_job j = {.h = h, .dt = dt};
+    run_slices(sim, advance_job, &j);
+    sim->forces_valid = false;   /* f and t now hold gravity only */
+    bool moved = false;
+    for (int w = 0; w < j.nw; w++)
+        moved |= j.moved[w];
+    return moved;
 }
 
 /* Every check_every steps, before the list is refreshed and the forces see them, tunnelled
@@ -88,12 +167,12 @@ static int check_escapes(gr_sim *sim, long step, gr_diag *d)
  * scenes keep their creation order. Ids, not indices, name particles across a sort. */
 #define GR_SORT_EVERY 20
 #define GR_SORT_MIN 8192
-static int refresh_neighbours(gr_sim *sim, gr_diag *d)
+static int refresh_neighbours(gr_sim *sim, bool moved, gr_diag *d)
 {
     int rc = check_escapes(sim, sim->step + 1, d);   /* positions of the step being taken */
     if (rc)
         return rc;
-    if (!gr_neigh_stale(&sim->nb, &sim->p))
+    if (!moved && !gr_neigh_stale(&sim->nb, &sim->p, false))
         return GR_OK;
     if (sim->p.n >= GR_SORT_MIN && sim->nb.builds % GR_SORT_EVERY == 0 &&
         (rc = gr_neigh_sort(&sim->nb, &sim->p, sim->chain.state_size, d)))
@@ -101,28 +180,31 @@ static int refresh_neighbours(gr_sim *sim, gr_diag *d)
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
 }
 
+/* the forces of the new positions, on arrays that advance() left holding gravity */
+static int forces_after_advance(gr_sim *sim, gr_diag *d)
+{
+    int rc = gr_pairs_compute(sim, d);
+    if (!rc && sim->nwalls)
+        rc = gr_walls_compute(sim, d);
+    sim->forces_valid = rc == GR_OK;
+    return rc;
+}
+
 static int step_body(gr_sim *sim, gr_diag *d)
 {
     double dt = sim->dt;
-    int rc;
-    if (sim->integrator == 0) {   /* velocity Verlet: forces at the new positions */
+    /* velocity Verlet: half kick, drift, forces at the new positions, half kick; symplectic
+     * Euler: v from the old forces, then x */
+    bool verlet = sim->integrator == 0;
+    bool moved = advance(sim, verlet ? 0.5 * dt : dt, dt);
+    int rc = refresh_neighbours(sim, moved, d);
+    if (rc)
+        return rc;
+    sim->time += dt;
+    if ((rc = forces_after_advance(sim, d)))
+        return rc;
+    if (verlet)
         kick(sim, 0.5 * dt);
-        drift(sim, dt);
-        if ((rc = refresh_neighbours(sim, d)))
-            return rc;
-        sim->time += dt;
-        if ((rc = gr_sim_compute_forces(sim, d)))
-            return rc;
-        kick(sim, 0.5 * dt);
-    } else {                      /* symplectic Euler: v from old forces, then x */
-        kick(sim, dt);
-        drift(sim, dt);
-        if ((rc = refresh_neighbours(sim, d)))
-            return rc;
-        sim->time += dt;
-        if ((rc = gr_sim_compute_forces(sim, d)))
-            return rc;
-    }
     sim->step++;
     return sim->guard_now ? gr_guard_state(sim, true, d) : GR_OK;
 }
@@ -329,6 +411,7 @@ int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d)
     if (!rc)
         gr_particles_remove_if(&sim->p, kill);
     sim->forces_valid = false;   /* they included the removed particles' contacts */
+    gr_walls_invalidate(sim);    /* candidates are particle indices, which just moved */
     return rc;
 }
 
@@ -344,6 +427,7 @@ static int stage_end(gr_sim *sim, gr_diag *d)
         for (size_t i = 0; i < p->n; i++)
             n += kill[i] = p->x[sim->dim - 1][i] > st->delete_above;
         gr_particles_remove_if(p, kill);
+        gr_walls_invalidate(sim);
         int rc = gr_neigh_compact(&sim->nb, kill, n_old, sim->chain.state_size, d);
         free(kill);
         if (!rc)

@@ -4,6 +4,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -13,6 +14,8 @@ typedef struct emit_ctx {
     gr_sim *sim;
     gr_wall *w;
     int widx;
+    const int32_t *map;    /* view index -> particle index; NULL when the view is all */
+    size_t nview;
     size_t used;           /* entries in the batch */
     uint64_t *nkeys;       /* this step's contacts */
     unsigned char *nhist;
@@ -114,12 +117,12 @@ static int grow_new(emit_ctx *c, size_t S)
     return GR_OK;
 }
 
-static void fill_wall(emit_ctx *c, size_t k, const gr_wall_hit *h)
+static void fill_wall(emit_ctx *c, size_t k, const gr_wall_hit *h, int32_t i)
 {
     gr_sim *sim = c->sim;
     const gr_particles *p = &sim->p;
     gr_batch_buf *bb = sim->bb;
-    int dim = sim->dim, i = h->p;
+    int dim = sim->dim;
     double r = p->r[i], arm = h->r_elem > 0 ? r - 0.5 * h->delta : r - h->delta;
     bb->i[k] = i;
     bb->j[k] = -1 - c->widx;
@@ -166,16 +169,17 @@ static int on_hit(void *ctx, const gr_wall_hit *h)
 {
     emit_ctx *c = ctx;
     size_t S = c->w->chain.state_size;
-    if ((size_t)h->p >= c->sim->p.n || !(h->delta > 0))
+    if (h->p < 0 || (size_t)h->p >= c->nview || !(h->delta > 0))
         return gr_diag_set(c->d, GR_ERR_PLUGIN, "wall '%s': boundary reported a bad contact "
                            "(particle %d, overlap %g)", c->w->name, h->p, h->delta);
+    int32_t pi = c->map ? c->map[h->p] : h->p;
     if (c->nn == c->ncap) {
         /* flush first: the batch points into the list that realloc may move */
         int rc = flush(c);
         if (rc || (rc = grow_new(c, S)))
             return rc;
     }
-    uint64_t key = ((uint64_t)(uint32_t)c->sim->p.id[h->p] << ELEM_BITS) |
+    uint64_t key = ((uint64_t)(uint32_t)c->sim->p.id[pi] << ELEM_BITS) |
                    ((uint64_t)(uint32_t)h->elem & ((1u << ELEM_BITS) - 1));
     c->nkeys[c->nn] = key;
     unsigned char *old = S ? old_history(c->w, key, S) : NULL;
@@ -185,7 +189,7 @@ static int on_hit(void *ctx, const gr_wall_hit *h)
         else
             memset(c->nhist + c->nn * S, 0, S);
     }
-    fill_wall(c, c->used, h);
+    fill_wall(c, c->used, h, pi);
     c->bidx[c->used++] = c->nn++;
     return c->used == GR_BATCH ? flush(c) : GR_OK;
 }
@@ -222,12 +226,120 @@ static void finish_stats(const gr_sim *sim, gr_wall *w)
     (void)sim;
 }
 
-int gr_walls_compute(gr_sim *sim, gr_diag *d)
+/* ---- candidates of fixed walls ------------------------------------------------------- */
+/* A fixed boundary is asked once per neighbour build which particles it touches with their
+ * radii grown by the skin. Until the next build no particle moves more than half the skin
+ * (that is what triggers a build), so no other particle can reach the wall; each step then
+ * asks only about these. They stay in index order, so a step reports its contacts in the
+ * same order as a scan of every particle, and results are identical to the bit. */
+
+typedef struct cand_ctx {
+    unsigned char *mark;
+    int32_t *list;
+    size_t n;
+} cand_ctx;
+
+static int on_candidate(void *ctx, const gr_wall_hit *h)
+{
+    cand_ctx *c = ctx;
+    c->mark[h->p] = 1;
+    return GR_OK;
+}
+
+void gr_wall_candidates_free(gr_wall *w)
+{
+    free(w->cand);
+    free(w->cr);
+    for (int a = 0; a < 3; a++)
+        free(w->cx[a]);
+    w->cand = NULL;
+    w->cr = NULL;
+    memset(w->cx, 0, sizeof w->cx);
+    w->ncand = 0;
+    w->cand_ok = false;
+}
+
+void gr_walls_invalidate(gr_sim *sim)
+{
+    for (int k = 0; k < sim->nwalls; k++)
+        sim->walls[k].cand_ok = false;
+}
+
+static bool wall_fixed(const gr_wall *w)
+{
+    size_t end = offsetof(gr_boundary_ops, fixed) + sizeof w->ops->fixed;
+    return w->ops->struct_size >= end && w->ops->fixed && w->ops->fixed(w->slot.self) == 1 &&
+           !getenv("GRANITE_WALL_FULL_SCAN");
+}
+
+static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
+{
+    const gr_particles *p = &sim->p;
+    size_t n = p->n;
+    gr_wall_candidates_free(w);
+    double *grown = malloc((n + 1) * sizeof *grown);
+    cand_ctx c = {.mark = calloc(n + 1, 1)};
+    w->cand = malloc((n + 1) * sizeof *w->cand);
+    w->cr = malloc((n + 1) * sizeof *w->cr);
+    bool ok = grown && c.mark && w->cand && w->cr;
+    for (int a = 0; ok && a < sim->dim; a++)
+        ok = (w->cx[a] = malloc((n + 1) * sizeof(double))) != NULL;
+    int rc = ok ? GR_OK : gr_diag_set(d, GR_ERR_NOMEM, "out of memory in wall '%s'", w->name);
+    if (!rc) {
+        for (size_t i = 0; i < n; i++)
+            grown[i] = p->r[i] + sim->nb.skin;
+        gr_particle_view pv = {.n = n, .dim = sim->dim, .r = grown, .time = sim->time};
+        for (int a = 0; a < sim->dim; a++)
+            pv.x[a] = p->x[a];
+        rc = w->ops->contacts(w->slot.self, &pv, on_candidate, &c, d);
+        if (rc && !d->msg[0])
+            gr_diag_set(d, rc, "wall '%s': boundary failed", w->name);
+    }
+    for (size_t i = 0; !rc && i < n; i++)
+        if (c.mark[i])
+            w->cand[w->ncand++] = (int32_t)i;
+    free(grown);
+    free(c.mark);
+    if (rc)
+        gr_wall_candidates_free(w);
+    w->cand_ok = rc == GR_OK;
+    w->cand_build = sim->nb.builds;
+    return rc;
+}
+
+/* the particles wall w is asked about this step: its candidates, or all */
+static int wall_view(gr_sim *sim, gr_wall *w, gr_particle_view *pv, emit_ctx *c, gr_diag *d)
 {
     gr_particles *p = &sim->p;
-    gr_particle_view pv = {.n = p->n, .dim = sim->dim, .r = p->r, .time = sim->time};
+    *pv = (gr_particle_view){.n = p->n, .dim = sim->dim, .r = p->r, .time = sim->time};
     for (int a = 0; a < sim->dim; a++)
-        pv.x[a] = p->x[a];
+        pv->x[a] = p->x[a];
+    c->map = NULL;
+    c->nview = p->n;
+    if (!wall_fixed(w))
+        return GR_OK;
+    if (!w->cand_ok || w->cand_build != sim->nb.builds) {
+        int rc = find_candidates(sim, w, d);
+        if (rc)
+            return rc;
+    }
+    for (size_t q = 0; q < w->ncand; q++) {
+        int32_t i = w->cand[q];
+        w->cr[q] = p->r[i];
+        for (int a = 0; a < sim->dim; a++)
+            w->cx[a][q] = p->x[a][i];
+    }
+    pv->n = w->ncand;
+    pv->r = w->cr;
+    for (int a = 0; a < sim->dim; a++)
+        pv->x[a] = w->cx[a];
+    c->map = w->cand;
+    c->nview = w->ncand;
+    return GR_OK;
+}
+
+int gr_walls_compute(gr_sim *sim, gr_diag *d)
+{
     size_t bidx[GR_BATCH];
     for (int wi = 0; wi < sim->nwalls; wi++) {
         gr_wall *w = &sim->walls[wi];
@@ -238,7 +350,11 @@ int gr_walls_compute(gr_sim *sim, gr_diag *d)
         w->stats.escaped = w->escaped;
         emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d};
         sim->bb->wall = wi;
-        int rc = w->ops->contacts(w->slot.self, &pv, on_hit, &c, d);
+        gr_particle_view pv;
+        int rc = wall_view(sim, w, &pv, &c, d);
+        if (rc)
+            return rc;
+        rc = w->ops->contacts(w->slot.self, &pv, on_hit, &c, d);
         if (!rc)
             rc = flush(&c);
         if (rc) {

@@ -39,6 +39,11 @@ foreach(src ${GR_TESTS})
     TIMEOUT 600)
 endforeach()
 
+# not a test: rewrites the checkpoint fuzzer's seeds (tests/fuzz/make_seeds.c says when)
+add_executable(fuzz_make_seeds fuzz/make_seeds.c)
+target_link_libraries(fuzz_make_seeds PRIVATE granite ${MATH_LIB})
+target_include_directories(fuzz_make_seeds PRIVATE ${CONFIG_INCLUDE})
+
 # test_stability's 50 000-particle case (1 s under the belts, a few minutes) is its own
 # ctest, labelled slow: the sanitizer pass of .ci/test leaves it out (-LE slow)
 add_test(NAME test_stability_dense COMMAND test_stability --dense)

@@ -183,6 +183,8 @@ static void resealed_edit(t_sim *t, const blob *b, size_t off, const void *val, 
                           const char *expect, const char *what)
 {
     unsigned char *c = malloc(b->n);
+    if (!c || off + len > b->n)
+        fail_msg("resealed edit at %zu (+%zu) of a %zu-byte checkpoint", off, len, b->n);
     memcpy(c, b->p, b->n);
     memcpy(c + off, val, len);
     reseal(c, b->n);

@@ -98,9 +98,10 @@ static void check_impact(const char *what, const measured *m, const analytic *a)
 {
     char name[160];
     print_message("%s: %d steps in contact\n", what, m->contact_steps);
-    snprintf(name, sizeof name, "%s: peak overlap (m)", what);
+    /* what is a short literal; the precision keeps -Wformat-truncation (at -O3) quiet */
+    snprintf(name, sizeof name, "%.120s: peak overlap (m)", what);
     t_close_rel(name, m->delta_max, a->delta_max, TOL);
-    snprintf(name, sizeof name, "%s: contact duration (s)", what);
+    snprintf(name, sizeof name, "%.120s: contact duration (s)", what);
     t_close_rel(name, m->t_out - m->t_in, a->t_c, TOL);
 }
 

@@ -24,7 +24,7 @@ extern "C" {
 #endif
 
 #define GR_ABI_MAJOR 1
-#define GR_ABI_MINOR 0
+#define GR_ABI_MINOR 1
 
 #if defined(_WIN32)
 #define GR_EXPORT __declspec(dllexport)
@@ -217,6 +217,11 @@ typedef struct gr_boundary_ops {
     /* stress measurement: length over which the normal force is spread, see SPEC; 0 means
      * "use the height of the highest contact" (side walls) */
     double (*measure_length)(void *self);
+    /* ABI 1.1 (may be NULL): 1 when the boundary's geometry never moves in space (its
+     * surface velocity may change, as a belt's does). The core then asks contacts() only
+     * about the particles it found within a neighbour skin of the boundary at the last
+     * neighbour-list build, instead of about every particle every step. */
+    int (*fixed)(void *self);
 } gr_boundary_ops;
 
 /* ---- the descriptor -------------------------------------------------------------------- */
@@ -234,7 +239,21 @@ typedef struct gr_plugin {
     void (*destroy)(void *self);
     int (*compute)(void *self, gr_contact_batch *b, gr_diag *d);
     const void *(*extension)(void *self, const char *name);   /* NULL or unknown: none */
+    /* ABI 1.1: bytes of history per contact in 2D scenes, at most state_size (a 2D spring
+     * can be one signed length instead of a 3-vector); 0 means state_size. The pair list
+     * keeps this for every neighbour pair, so it is memory the whole run holds. */
+    size_t state_size_2d;
 } gr_plugin;
+
+/* The history bytes a descriptor asks for in a scene of dimension dim (any minor). */
+static inline size_t gr_plugin_state_bytes(const gr_plugin *p, int dim)
+{
+    size_t end = (size_t)((const char *)&p->state_size_2d - (const char *)p) +
+                 sizeof p->state_size_2d;
+    if (dim == 2 && p->struct_size >= end && p->state_size_2d > 0)
+        return p->state_size_2d;
+    return p->state_size;
+}
 
 typedef const gr_plugin *(*gr_plugin_query_fn)(uint32_t index);
 #define GR_QUERY_SYMBOL "gr_plugin_query"

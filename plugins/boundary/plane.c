@@ -280,7 +280,7 @@ static int read_profile(const gr_params *p, plane *b, gr_diag *d)
 
 static int belt_create(const gr_params *p, void **self, gr_diag *d)
 {
-    plane *b;
+    plane *b = NULL;   /* set by create_common when it returns GR_OK */
     int rc = create_common(p, "belt", P_BELT_COUNT, self, d, &b);
     if (rc)
         return rc;
@@ -377,12 +377,20 @@ static double plane_measure_length(void *self)
     return ((const plane *)self)->measure;
 }
 
+/* a wall never moves and a belt moves only along its own surface */
+static int plane_fixed(void *self)
+{
+    (void)self;
+    return 1;
+}
+
 static const gr_boundary_ops plane_ops = {
     .struct_size = (uint32_t)sizeof(gr_boundary_ops),
     .contacts = plane_contacts,
     .outside = plane_outside,
     .bounds = NULL,   /* an infinite plane has no extent to grid */
     .measure_length = plane_measure_length,
+    .fixed = plane_fixed,
 };
 
 static const void *plane_extension(void *self, const char *name)

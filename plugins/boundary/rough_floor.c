@@ -472,12 +472,20 @@ static double rough_measure_length(void *self)
     return ((const rough *)self)->measure;
 }
 
+/* fixed unless the profile translates */
+static int rough_fixed(void *self)
+{
+    const rough *f = self;
+    return f->v[0] == 0.0 && f->v[1] == 0.0 && f->v[2] == 0.0;
+}
+
 static const gr_boundary_ops rough_ops = {
     .struct_size = (uint32_t)sizeof(gr_boundary_ops),
     .contacts = rough_contacts,
     .outside = rough_outside,
     .bounds = rough_bounds,
     .measure_length = rough_measure_length,
+    .fixed = rough_fixed,
 };
 
 static const void *rough_extension(void *self, const char *name)

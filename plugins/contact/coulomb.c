@@ -232,34 +232,73 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
 }
 
 /* 2D: the tangent of a contact in the plane is t = z x n = (-n_y, n_x), so the spring is
- * one signed length along t (state[0]); it needs no rotation as the contact turns, which
- * saves the two square roots and divisions of the 3D projection. The slip update divides
- * only for the contacts that slide. */
-static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
+ * one signed length along t (state[0], and state[1] the last Mindlin kt: 16 bytes, the
+ * descriptor's state_size_2d); it needs no rotation as the contact turns, which saves the
+ * two square roots and divisions of the 3D projection. Written with selects instead of
+ * branches: whether a contact loads, unloads or slides changes from one contact to the
+ * next, and the mispredicted branches cost more than computing both sides. 'one_mat' (a
+ * literal at the call sites) skips the pair table when the scene has a single material. */
+static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin, int one_mat,
+                            size_t stride)
 {
     const size_t n = b->n;
-    const double mu = c->mu, gt = c->gamma_t, dt = b->dt;
+    const double mu = c->mu, gt = c->gamma_t, dt = b->dt, g8 = c->g8 ? c->g8[0] : 0.0;
     const double *restrict n0 = b->nrm[0], *restrict n1 = b->nrm[1];
     const double *restrict v0 = b->vt[0], *restrict v1 = b->vt[1];
-    const double *restrict fn = b->fn;
+    const double *restrict fn = b->fn, *restrict reff = b->reff, *restrict delta = b->delta;
     double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1];
+    char *restrict state = b->state;
     for (size_t k = 0; k < n; k++) {
-        double *st = slot(b, k), kt = stiffness(c, b, k, mindlin);
+        double *st = (double *)(state + k * stride);
+        double kt = mindlin && one_mat ? g8 * sqrt(reff[k] * delta[k])
+                                       : stiffness(c, b, k, mindlin);
+        /* kt = 0 only for a Mindlin contact at zero overlap, where there is no spring */
+        double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);   /* never divides by 0: vectorisable */
+        inv_kt = kt > 0.0 ? inv_kt : 0.0;
+        double s0 = st[0];
         if (mindlin) {   /* step 0 on the scalar spring */
-            double kp = st[3];
-            if (kt > kp && kp > 0.0)
-                st[0] *= kp / kt;
-            st[3] = kt;
+            double kp = st[1];
+            s0 *= (kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0;   /* & keeps it branch-free */
+            st[1] = kt;
         }
         double tx = -n1[k], ty = n0[k];
         double vts = v0[k] * tx + v1[k] * ty;
-        double sp = st[0] + vts * dt;
+        double sp = s0 + vts * dt;
         double f = -kt * sp - gt * vts, cap = mu * fabs(fn[k]);
-        if (fabs(f) > cap) {
-            f = copysign(cap, f);
-            sp = kt > 0.0 ? -(f + gt * vts) / kt : 0.0;
-        }
-        st[0] = sp;
+        int slides = fabs(f) > cap;
+        double fs = copysign(cap, f);
+        st[0] = slides ? -(fs + gt * vts) * inv_kt : sp;
+        f = slides ? fs : f;
+        f0[k] = f * tx;
+        f1[k] = f * ty;
+    }
+}
+
+/* The common 2D case as its own loop, so the compiler sees only locals and restrict arrays
+ * and vectorises it: one material (g8 a constant), Mindlin kt, and coulomb the only slot
+ * with history (a literal stride of 16 bytes). Same arithmetic as compute2. */
+static void compute2_fast(size_t n, double g8, double mu, double gt, double dt,
+                          const double *restrict reff, const double *restrict delta,
+                          const double *restrict fn, const double *restrict n0,
+                          const double *restrict n1, const double *restrict v0,
+                          const double *restrict v1, double *restrict f0, double *restrict f1,
+                          double *restrict st)
+{
+    for (size_t k = 0; k < n; k++) {
+        double kt = g8 * sqrt(reff[k] * delta[k]);
+        double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);
+        inv_kt = kt > 0.0 ? inv_kt : 0.0;
+        double kp = st[2 * k + 1];
+        double s0 = st[2 * k] * ((kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0);
+        st[2 * k + 1] = kt;
+        double tx = -n1[k], ty = n0[k];
+        double vts = v0[k] * tx + v1[k] * ty;
+        double sp = s0 + vts * dt;
+        double f = -kt * sp - gt * vts, cap = mu * fabs(fn[k]);
+        int slides = fabs(f) > cap;
+        double fs = copysign(cap, f);
+        st[2 * k] = slides ? -(fs + gt * vts) * inv_kt : sp;
+        f = slides ? fs : f;
         f0[k] = f * tx;
         f1[k] = f * ty;
     }
@@ -269,10 +308,16 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 {
     (void)d;
     const coulomb *c = self;
-    if (b->dim == 2 && c->g8)
-        compute2(c, b, 1);
+    /* the common 2D case, one material and coulomb the only slot with history, gets a
+     * literal stride: GCC vectorises that loop, not the one with a run-time stride */
+    const size_t own = 2 * sizeof(double);
+    if (b->dim == 2 && c->g8 && c->n_mat == 1 && b->state_stride == own)
+        compute2_fast(b->n, c->g8[0], c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,
+                      b->nrm[0], b->nrm[1], b->vt[0], b->vt[1], b->ft[0], b->ft[1], b->state);
+    else if (b->dim == 2 && c->g8)
+        compute2(c, b, 1, c->n_mat == 1, b->state_stride);
     else if (b->dim == 2)
-        compute2(c, b, 0);
+        compute2(c, b, 0, 0, b->state_stride);
     else if (c->g8)
         compute3(c, b, 1);
     else
@@ -284,7 +329,7 @@ static const gr_plugin plugin = {
     GR_PLUGIN_HEADER,
     GR_KIND_TANGENTIAL,
     "coulomb",
-    "1.1",
+    "1.2",
     "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot",
     spec,
     4 * sizeof(double),   /* s, and the last kt of a Mindlin contact */
@@ -293,7 +338,8 @@ static const gr_plugin plugin = {
     create,
     destroy,
     compute,
-    NULL
+    NULL,
+    2 * sizeof(double)    /* 2D: the signed spring length and the last kt */
 };
 
 GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)

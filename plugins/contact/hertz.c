@@ -116,9 +116,13 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
     const int32_t *restrict mj = b->mj;
     double *restrict fn = b->fn;
     double *restrict kn = b->kn;
+    /* one material: no table lookup, so the loop is pure arithmetic */
+    const int one = nm == 1;
+    const double e0 = estar[0];
     for (size_t k = 0; k < n; k++) {
         /* a = E* sqrt(R* delta): F = (4/3) a delta and kn = 2 a share it */
-        double a = estar[mi[k] * nm + mj[k]] * sqrt(reff[k] * delta[k]);
+        double es = one ? e0 : estar[mi[k] * nm + mj[k]];
+        double a = es * sqrt(reff[k] * delta[k]);
         fn[k] = (4.0 / 3.0) * a * delta[k];
         kn[k] = 2.0 * a;
     }
@@ -146,7 +150,8 @@ static const gr_plugin plugin = {
     create,
     destroy,
     compute,
-    extension
+    extension,
+    0     /* state_size_2d (ABI 1.1): as state_size */
 };
 
 GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)

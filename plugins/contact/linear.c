@@ -76,7 +76,8 @@ static const gr_plugin plugin = {
     create,
     destroy,
     compute,
-    extension
+    extension,
+    0     /* state_size_2d (ABI 1.1): as state_size */
 };
 
 GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
