@@ -23,12 +23,64 @@ typedef struct buf {
     unsigned char *p;
     size_t n, cap, at;   /* at: read position */
     int bad;
+    /* writing: put() streams through p (a fixed window) into fd, hashing as it goes, so a
+     * checkpoint never needs a copy of the whole state in memory (it was the peak) */
+    int stream, fd;
+    uint64_t sum;
+    int err;             /* errno of a failed write */
 } buf;
+
+#define WINDOW (64 * 1024)
+#define FNV_BASIS 1469598103934665603ull
+
+static uint64_t fnv1a_more(uint64_t h, const unsigned char *p, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        h = (h ^ p[k]) * 1099511628211ull;
+    return h;
+}
+
+static void write_all(buf *b, const unsigned char *p, size_t n)
+{
+    while (n && !b->bad) {
+        ssize_t w = write(b->fd, p, n);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0) {
+            b->err = w < 0 ? errno : EIO;
+            b->bad = 1;
+            return;
+        }
+        p += w;
+        n -= (size_t)w;
+    }
+}
+
+/* hash and write what the window holds */
+static void drain(buf *b)
+{
+    b->sum = fnv1a_more(b->sum, b->p, b->n);
+    write_all(b, b->p, b->n);
+    b->n = 0;
+}
 
 static void put(buf *b, const void *src, size_t n)
 {
     if (b->bad || n == 0)   /* src may be NULL then (a wall without contacts) */
         return;
+    if (b->stream) {
+        const unsigned char *s = src;
+        while (n && !b->bad) {
+            size_t k = WINDOW - b->n < n ? WINDOW - b->n : n;
+            memcpy(b->p + b->n, s, k);
+            b->n += k;
+            s += k;
+            n -= k;
+            if (b->n == WINDOW)
+                drain(b);
+        }
+        return;
+    }
     if (b->n + n > b->cap) {
         size_t cap = b->cap ? b->cap : 4096;
         while (cap < b->n + n)
@@ -60,10 +112,7 @@ static int get(buf *b, void *dst, size_t n)
 
 static uint64_t fnv1a(const unsigned char *p, size_t n)
 {
-    uint64_t h = 1469598103934665603ull;
-    for (size_t k = 0; k < n; k++)
-        h = (h ^ p[k]) * 1099511628211ull;
-    return h;
+    return fnv1a_more(FNV_BASIS, p, n);
 }
 
 #define VERSION 3
@@ -128,27 +177,70 @@ static uint64_t touching(const gr_neigh *nb)
     return c;
 }
 
-static int write_atomic(const char *path, const buf *b, gr_diag *d)
+/* the body of a checkpoint: everything the checksum covers */
+static void put_body(buf *b, const gr_sim *sim)
+{
+    gr_particles *p = (gr_particles *)&sim->p;
+    put(b, MAGIC, 8);
+    long csv = sim->wall_csv ? ftell(sim->wall_csv) : 0;
+    header h = {.version = VERSION, .dim = (uint32_t)sim->dim, .rot = p->rot,
+                .nwalls = (uint32_t)sim->nwalls, .n = p->n,
+                .pair_state = sim->chain.state_size, .npairs = touching(&sim->nb),
+                .time = sim->time, .dt = sim->dt, .next_out = sim->next_out,
+                .stage_t0 = sim->stage_t0, .step = sim->step, .stage = sim->stage,
+                .frame = sim->frame_time ? sim->frame : 0, .last_out = sim->last_out, .wrote_out = sim->wrote_out,
+                .begun = sim->begun == sim->stage + 1, .nthreads = (uint32_t)sim->nthreads,
+                .csv_bytes = csv > 0 ? (uint64_t)csv : 0, .builds = sim->nb.builds};
+    put(b, &h, sizeof h);
+    double **arr[32];
+    int na = particle_arrays(p, arr);
+    for (int k = 0; k < na; k++)
+        put(b, *arr[k], p->n * sizeof(double));
+    put(b, p->id, p->n * sizeof(int32_t));
+    put(b, p->mat, p->n * sizeof(int32_t));
+    put(b, p->layer, p->n * sizeof(int32_t));
+    put_pairs(b, sim);
+    for (int w = 0; w < sim->nwalls; w++) {
+        const gr_wall *wl = &sim->walls[w];
+        uint64_t hdr[2] = {wl->chain.state_size, wl->nkeys};
+        put(b, hdr, sizeof hdr);
+        gr_wall_stats st = wl->stats;   /* measured totals, escape counts */
+        st.name = NULL;                 /* a pointer: the same state gives the same bytes */
+        put(b, &st, sizeof st);
+        put(b, wl->keys, wl->nkeys * sizeof(uint64_t));
+        put(b, wl->hist, wl->nkeys * wl->chain.state_size);
+    }
+    if (h.frame > 0)   /* the times the .pvd lists, so a resumed run rewrites it whole */
+        put(b, sim->frame_time, (size_t)h.frame * sizeof(double));
+}
+
+/* Streams the checkpoint into path.tmp, then fsync and rename: a crash at any moment leaves
+ * the previous checkpoint or the new one, never a mixture. */
+int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
 {
     char tmp[4200];
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0)
+    buf b = {.stream = 1, .fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644),
+             .sum = FNV_BASIS};
+    if (b.fd < 0)
         return gr_diag_set(d, GR_ERR_IO, "cannot write checkpoint %s: %s", tmp, strerror(errno));
-    size_t off = 0;
-    while (off < b->n) {
-        ssize_t w = write(fd, b->p + off, b->n - off);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0) {
-            close(fd);
-            unlink(tmp);
-            return gr_diag_set(d, GR_ERR_IO, "cannot write checkpoint %s: %s", tmp,
-                               strerror(errno));
-        }
-        off += (size_t)w;
+    b.p = malloc(WINDOW);
+    b.bad = !b.p;
+    put_body(&b, sim);
+    if (!b.bad)
+        drain(&b);
+    uint64_t sum = b.sum;
+    write_all(&b, (const unsigned char *)&sum, sizeof sum);   /* not itself hashed */
+    free(b.p);
+    if (b.bad) {
+        close(b.fd);
+        unlink(tmp);
+        if (!b.err)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory writing checkpoint %s", path);
+        return gr_diag_set(d, GR_ERR_IO, "cannot write checkpoint %s: %s", tmp,
+                           strerror(b.err));
     }
-    if (fsync(fd) || close(fd) || rename(tmp, path))
+    if (fsync(b.fd) || close(b.fd) || rename(tmp, path))
         return gr_diag_set(d, GR_ERR_IO, "cannot finish checkpoint %s: %s", path,
                            strerror(errno));
     char dir[4200];
@@ -159,49 +251,6 @@ static int write_atomic(const char *path, const buf *b, gr_diag *d)
         close(dfd);
     }
     return GR_OK;
-}
-
-int gr_checkpoint_write(const gr_sim *sim, const char *path, gr_diag *d)
-{
-    gr_particles *p = (gr_particles *)&sim->p;
-    buf b = {0};
-    put(&b, MAGIC, 8);
-    long csv = sim->wall_csv ? ftell(sim->wall_csv) : 0;
-    header h = {.version = VERSION, .dim = (uint32_t)sim->dim, .rot = p->rot,
-                .nwalls = (uint32_t)sim->nwalls, .n = p->n,
-                .pair_state = sim->chain.state_size, .npairs = touching(&sim->nb),
-                .time = sim->time, .dt = sim->dt, .next_out = sim->next_out,
-                .stage_t0 = sim->stage_t0, .step = sim->step, .stage = sim->stage,
-                .frame = sim->frame_time ? sim->frame : 0, .last_out = sim->last_out, .wrote_out = sim->wrote_out,
-                .begun = sim->begun == sim->stage + 1, .nthreads = (uint32_t)sim->nthreads,
-                .csv_bytes = csv > 0 ? (uint64_t)csv : 0, .builds = sim->nb.builds};
-    put(&b, &h, sizeof h);
-    double **arr[32];
-    int na = particle_arrays(p, arr);
-    for (int k = 0; k < na; k++)
-        put(&b, *arr[k], p->n * sizeof(double));
-    put(&b, p->id, p->n * sizeof(int32_t));
-    put(&b, p->mat, p->n * sizeof(int32_t));
-    put(&b, p->layer, p->n * sizeof(int32_t));
-    put_pairs(&b, sim);
-    for (int w = 0; w < sim->nwalls; w++) {
-        const gr_wall *wl = &sim->walls[w];
-        uint64_t hdr[2] = {wl->chain.state_size, wl->nkeys};
-        put(&b, hdr, sizeof hdr);
-        gr_wall_stats st = wl->stats;   /* measured totals, escape counts */
-        st.name = NULL;                 /* a pointer: the same state gives the same bytes */
-        put(&b, &st, sizeof st);
-        put(&b, wl->keys, wl->nkeys * sizeof(uint64_t));
-        put(&b, wl->hist, wl->nkeys * wl->chain.state_size);
-    }
-    if (h.frame > 0)   /* the times the .pvd lists, so a resumed run rewrites it whole */
-        put(&b, sim->frame_time, (size_t)h.frame * sizeof(double));
-    uint64_t sum = b.bad ? 0 : fnv1a(b.p, b.n);
-    put(&b, &sum, sizeof sum);
-    int rc = b.bad ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory writing checkpoint %s", path)
-                   : write_atomic(path, &b, d);
-    free(b.p);
-    return rc;
 }
 
 static int refuse(gr_diag *d, const char *path, const char *what)

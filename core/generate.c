@@ -394,5 +394,7 @@ int gr_generate_particles(gr_sim *sim, gr_diag *d)
         if (rc)
             return rc;
     }
+    if (gr_particles_shrink(&sim->p))
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %zu particles", sim->p.n);
     return GR_OK;
 }

@@ -83,6 +83,7 @@ typedef struct gr_particles {
 } gr_particles;
 int gr_particles_init(gr_particles *p, int dim, bool rot, size_t cap);
 int gr_particles_reserve(gr_particles *p, size_t cap);
+int gr_particles_shrink(gr_particles *p);
 int gr_particles_add(gr_particles *p, const double *x, double r, double density, int mat,
                      int layer);
 void gr_particles_remove_if(gr_particles *p, const unsigned char *kill);

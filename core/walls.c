@@ -279,12 +279,7 @@ static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
     gr_wall_candidates_free(w);
     double *grown = malloc((n + 1) * sizeof *grown);
     cand_ctx c = {.mark = calloc(n + 1, 1)};
-    w->cand = malloc((n + 1) * sizeof *w->cand);
-    w->cr = malloc((n + 1) * sizeof *w->cr);
-    bool ok = grown && c.mark && w->cand && w->cr;
-    for (int a = 0; ok && a < sim->dim; a++)
-        ok = (w->cx[a] = malloc((n + 1) * sizeof(double))) != NULL;
-    int rc = ok ? GR_OK : gr_diag_set(d, GR_ERR_NOMEM, "out of memory in wall '%s'", w->name);
+    int rc = grown && c.mark ? GR_OK : GR_ERR_NOMEM;
     if (!rc) {
         for (size_t i = 0; i < n; i++)
             grown[i] = p->r[i] + sim->nb.skin;
@@ -295,11 +290,25 @@ static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
         if (rc && !d->msg[0])
             gr_diag_set(d, rc, "wall '%s': boundary failed", w->name);
     }
+    free(grown);
+    size_t m = 0;
+    for (size_t i = 0; !rc && i < n; i++)
+        m += c.mark[i];
+    /* sized to the candidates: a few rows of grains per wall, not the whole scene */
+    if (!rc) {
+        bool ok = (w->cand = malloc((m + 1) * sizeof *w->cand)) != NULL &&
+                  (w->cr = malloc((m + 1) * sizeof *w->cr)) != NULL;
+        for (int a = 0; ok && a < sim->dim; a++)
+            ok = (w->cx[a] = malloc((m + 1) * sizeof(double))) != NULL;
+        if (!ok)
+            rc = GR_ERR_NOMEM;
+    }
     for (size_t i = 0; !rc && i < n; i++)
         if (c.mark[i])
             w->cand[w->ncand++] = (int32_t)i;
-    free(grown);
     free(c.mark);
+    if (rc == GR_ERR_NOMEM)
+        gr_diag_set(d, rc, "out of memory in wall '%s'", w->name);
     if (rc)
         gr_wall_candidates_free(w);
     w->cand_ok = rc == GR_OK;
