@@ -197,12 +197,15 @@ static void geom2_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
     const gr_particles *p = &sim->p;
     uint32_t needs = sim->chain.needs;
     bool vt = needs & GR_NEED_VT, inertia = p->rot && (needs & GR_NEED_INERTIA);
-    if (p->rot && vt && !inertia)
-        geom2(p, bb, n, true, true, false);
-    else if (!p->rot && !vt)
-        geom2(p, bb, n, false, false, false);
-    else
-        geom2(p, bb, n, p->rot, vt, inertia);
+    /* every combination with literal flags, so each copy is a straight vectorisable loop */
+    switch ((p->rot ? 4 : 0) | (vt ? 2 : 0) | (inertia ? 1 : 0)) {
+    case 7: geom2(p, bb, n, true, true, true); break;
+    case 6: geom2(p, bb, n, true, true, false); break;
+    case 5: geom2(p, bb, n, true, false, true); break;
+    case 4: geom2(p, bb, n, true, false, false); break;
+    case 2: geom2(p, bb, n, false, true, false); break;
+    default: geom2(p, bb, n, false, false, false); break;
+    }
 }
 
 /* 3D: the same quantities with a 3-component spin */
@@ -277,24 +280,22 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
     return GR_OK;
 }
 
-/* The pairs of rows [r0, r1) that touch go into batches (indices only; flush_pairs computes
- * the rest), pairs that stopped touching forget their history. */
-static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o,
-                       gr_diag *d)
+__attribute__((always_inline)) static inline int
+scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_diag *d,
+          const bool d3)
 {
     const gr_particles *p = &sim->p;
     gr_neigh *nb = &sim->nb;
     const size_t S = sim->chain.state_size;
-    const bool d3 = sim->dim == 3;
     const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
     const double *restrict r = p->r;
     const int32_t *restrict nj = nb->j;
-    unsigned char *restrict touch = nb->touch;
+    const size_t *restrict start = nb->start;
+    unsigned char *restrict touch = nb->touch, *hist = nb->hist;
     size_t used = 0;
-    bb->wall = -1;
     for (size_t i = r0; i < r1; i++) {
         const double xi = x[i], yi = y[i], zi = d3 ? z[i] : 0, ri = r[i];
-        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
+        for (size_t k = start[i]; k < start[i + 1]; k++) {
             int32_t j = nj[k];
             double dx = xi - x[j], dy = yi - y[j], dz = d3 ? zi - z[j] : 0;
             double rs = ri + r[j];
@@ -302,11 +303,11 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
              * pass in a dense pack: the entry is always written and kept only if touching */
             unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
             if (touch[k] > in && S)
-                memset(nb->hist + k * S, 0, S);   /* contact ended: history forgotten */
+                memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
             touch[k] = in;
             bb->i[used] = (int32_t)i;
             bb->j[used] = j;
-            bb->home[used] = nb->hist + k * S;
+            bb->home[used] = hist + k * S;
             used += in;
             if (used == GR_BATCH) {
                 int rc = flush_pairs(sim, bb, used, o, d);
@@ -319,6 +320,17 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
     }
     o->ncontact += used;
     return flush_pairs(sim, bb, used, o, d);
+}
+
+/* The pairs of rows [r0, r1) that touch go into batches (indices only; flush_pairs computes
+ * the rest), pairs that stopped touching forget their history. One copy per dimension. */
+static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o,
+                       gr_diag *d)
+{
+    bb->wall = -1;
+    if (sim->dim == 3)
+        return scan_rows(sim, bb, r0, r1, o, d, true);
+    return scan_rows(sim, bb, r0, r1, o, d, false);
 }
 
 /* first row of worker w's share, so every worker gets about the same number of pairs */
