@@ -528,7 +528,7 @@ static void commit(gr_sim *sim, image *im, gr_neigh *nb, int resume)
     gr_neigh_free(&sim->nb);
     sim->nb = *nb;
     sim->nb.builds = (size_t)im->h.builds;
-    gr_walls_invalidate(sim);   /* new particles: the fixed walls' candidates are not theirs */
+    gr_sim_layout_changed(sim);   /* new particles: the fixed walls' candidates are not theirs */
     for (int w = 0; w < sim->nwalls; w++) {
         gr_wall *wl = &sim->walls[w];
         free(wl->keys);

@@ -364,7 +364,34 @@ typedef struct par_job {
     range_out out[GR_MAX_THREADS];
     gr_diag dg[GR_MAX_THREADS];
     int rc[GR_MAX_THREADS];
+    /* [span_lo, span_hi): the particles worker w's pairs can touch, for the list numbered
+     * span_build with span_nw workers; the reduction reads only these */
+    size_t span_lo[GR_MAX_THREADS], span_hi[GR_MAX_THREADS];
+    size_t span_build;
+    int span_nw;
+    bool span_ok;
 } par_job;
+
+/* With spatially sorted particles a worker's rows touch a band of indices barely wider
+ * than the rows themselves, so the other workers need not add its whole arrays. */
+static void find_spans(gr_sim *sim, par_job *j)
+{
+    const gr_neigh *nb = &sim->nb;
+    for (int w = 0; w < j->nw; w++) {
+        size_t r0 = split_row(nb, w, j->nw), r1 = split_row(nb, w + 1, j->nw);
+        size_t lo = r0, hi = r1;
+        for (size_t k = nb->start[r0]; k < nb->start[r1]; k++) {
+            size_t q = (size_t)nb->j[k];
+            lo = q < lo ? q : lo;
+            hi = q + 1 > hi ? q + 1 : hi;
+        }
+        j->span_lo[w] = lo;
+        j->span_hi[w] = hi;
+    }
+    j->span_build = nb->builds;
+    j->span_nw = j->nw;
+    j->span_ok = true;
+}
 
 static void targets_of(gr_sim *sim, int w, range_out *o)
 {
@@ -374,13 +401,10 @@ static void targets_of(gr_sim *sim, int w, range_out *o)
         own_targets(sim, o);
         return;
     }
+    /* the private arrays are all zero here: the reduction zeroes what it adds */
     for (int a = 0; a < 3; a++) {
         o->f[a] = a < sim->dim ? sim->wf[w][a] : NULL;
         o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? sim->wt[w][a] : NULL;
-        if (o->f[a])
-            memset(o->f[a], 0, p->n * sizeof(double));
-        if (o->t[a])
-            memset(o->t[a], 0, p->n * sizeof(double));
     }
 }
 
@@ -395,22 +419,30 @@ static void pair_job(void *arg, int w)
                            split_row(&sim->nb, w + 1, j->nw), &j->out[w], &j->dg[w]);
 }
 
-/* each worker adds a slice of particles; the workers' arrays in fixed order */
+/* each worker adds a slice of particles, the other workers' arrays in fixed order, and
+ * zeroes what it added, so the arrays are zero again for the next pass */
 static void reduce_job(void *arg, int w)
 {
     par_job *j = arg;
     size_t n = j->sim->p.n, lo = n * (size_t)w / (size_t)j->nw;
     size_t hi = n * (size_t)(w + 1) / (size_t)j->nw;
     range_out *o0 = &j->out[0];
-    for (int q = 1; q < j->nw; q++)
+    for (int q = 1; q < j->nw; q++) {
+        size_t a0 = lo > j->span_lo[q] ? lo : j->span_lo[q];
+        size_t a1 = hi < j->span_hi[q] ? hi : j->span_hi[q];
         for (int a = 0; a < 3; a++) {
             double *restrict f = o0->f[a], *restrict t = o0->t[a];
-            const double *restrict fq = j->out[q].f[a], *restrict tq = j->out[q].t[a];
-            for (size_t i = lo; f && i < hi; i++)
+            double *restrict fq = j->out[q].f[a], *restrict tq = j->out[q].t[a];
+            for (size_t i = a0; f && i < a1; i++) {
                 f[i] += fq[i];
-            for (size_t i = lo; t && i < hi; i++)
+                fq[i] = 0;
+            }
+            for (size_t i = a0; t && i < a1; i++) {
                 t[i] += tq[i];
+                tq[i] = 0;
+            }
         }
+    }
 }
 
 size_t gr_pair_job_size(void) { return sizeof(par_job); }
@@ -422,6 +454,19 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
     par_job *j = sim->job;
     j->sim = sim;
     j->nw = sim->nthreads;
+    if (!j->span_ok || j->span_build != sim->nb.builds || j->span_nw != j->nw ||
+        sim->wdirty)
+        find_spans(sim, j);
+    if (sim->wdirty) {   /* a failed pass left sums behind: start from zero */
+        for (int w = 1; w < j->nw; w++)
+            for (int a = 0; a < 3; a++) {
+                if (sim->wf[w][a])
+                    memset(sim->wf[w][a], 0, sim->wcap * sizeof(double));
+                if (sim->wt[w][a])
+                    memset(sim->wt[w][a], 0, sim->wcap * sizeof(double));
+            }
+        sim->wdirty = false;
+    }
     gr_pool_run(sim->pool, pair_job, j);
     gr_pool_run(sim->pool, reduce_job, j);
     sim->ncontacts = 0;
@@ -433,6 +478,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
             *d = j->dg[w];
         }
     }
+    sim->wdirty = rc != GR_OK;
     return rc;
 }
 

@@ -192,6 +192,7 @@ struct gr_sim {
     gr_batch_buf *wbb[GR_MAX_THREADS];         /* per worker; wbb[0] == bb */
     double *wf[GR_MAX_THREADS][3], *wt[GR_MAX_THREADS][3];
     size_t wcap;
+    bool wdirty;               /* the workers' private sums may be nonzero (core/contacts.c) */
     gr_pool *pool;             /* NULL with one thread */
     struct par_job *job;       /* the pool's job record (core/contacts.c) */
     double dt, time, rayleigh;
@@ -253,8 +254,9 @@ int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
 int gr_walls_create(gr_sim *sim, gr_diag *d);
 int gr_walls_compute(gr_sim *sim, gr_diag *d);
 /* the particles changed wholesale (removal, a loaded state, a stage's wall overrides):
- * fixed walls find their candidates again before the next contacts */
-void gr_walls_invalidate(gr_sim *sim);
+ * fixed walls find their candidates again before the next contacts, and the workers'
+ * index spans and private sums are set up again (core/contacts.c) */
+void gr_sim_layout_changed(gr_sim *sim);
 void gr_wall_candidates_free(gr_wall *w);
 void gr_walls_free(gr_sim *sim);
 int gr_walls_escapes(gr_sim *sim, long step, gr_diag *d);

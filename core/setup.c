@@ -549,7 +549,7 @@ int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d)
         if (rc)
             return rc;
     }
-    gr_walls_invalidate(sim);   /* a wall may have moved: find its candidates again */
+    gr_sim_layout_changed(sim);   /* a wall may have moved: find its candidates again */
     return GR_OK;
 }
 

@@ -411,7 +411,7 @@ int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d)
     if (!rc)
         gr_particles_remove_if(&sim->p, kill);
     sim->forces_valid = false;   /* they included the removed particles' contacts */
-    gr_walls_invalidate(sim);    /* candidates are particle indices, which just moved */
+    gr_sim_layout_changed(sim);    /* candidates are particle indices, which just moved */
     return rc;
 }
 
@@ -427,7 +427,7 @@ static int stage_end(gr_sim *sim, gr_diag *d)
         for (size_t i = 0; i < p->n; i++)
             n += kill[i] = p->x[sim->dim - 1][i] > st->delete_above;
         gr_particles_remove_if(p, kill);
-        gr_walls_invalidate(sim);
+        gr_sim_layout_changed(sim);
         int rc = gr_neigh_compact(&sim->nb, kill, n_old, sim->chain.state_size, d);
         free(kill);
         if (!rc)

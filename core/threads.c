@@ -1,5 +1,5 @@
-/* Worker threads for the pair-force pass: a small pthread pool whose workers sleep on a
- * condition variable between jobs. (OpenMP's spinning barriers were measured 10x slower
+/* Worker threads for the per-step passes: a small pthread pool whose workers spin briefly
+ * and then sleep on a condition variable between jobs. (OpenMP's spinning barriers were measured 10x slower
  * than one thread when other processes share the cores; passive waiting costs a few
  * microseconds per job against milliseconds of work.) Each worker has its own batch buffer
  * and, after the first, private force and torque arrays that are added in worker order, so
@@ -7,6 +7,7 @@
 #include "internal.h"
 
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -16,16 +17,51 @@ struct gr_pool {
     int n;                   /* workers including the caller (worker 0) */
     pthread_mutex_t m;
     pthread_cond_t go, done;
-    long gen;                /* job generation: workers wait for it to change */
-    int pending, quit;
+    _Atomic long gen;        /* job generation: workers wait for it to change */
+    _Atomic int pending;     /* workers still running the current job */
+    _Atomic int quit;
+    int sleepers;            /* workers blocked on go (under m) */
+    int waiting;             /* the caller is blocked on done (under m) */
     void (*fn)(void *arg, int w);
     void *arg;
 };
+
+/* Jobs follow each other within microseconds in a time step (a few per step), so both
+ * sides spin briefly before they block: a futex wake-up per job cost about a tenth of a
+ * two-thread run. The spin is bounded (a few tens of microseconds) so a worker on a busy
+ * machine soon gives its core back; then the condition variables take over. */
+#define GR_SPIN 4000
+
+static inline void relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
 
 typedef struct start_arg {
     gr_pool *pool;
     int w;
 } start_arg;
+
+/* wait for a generation other than seen (or quit); returns the new generation */
+static long wait_job(gr_pool *pl, long seen)
+{
+    for (int s = 0; s < GR_SPIN; s++) {
+        long g = atomic_load_explicit(&pl->gen, memory_order_acquire);
+        if (g != seen || atomic_load(&pl->quit))
+            return g;
+        relax();
+    }
+    pthread_mutex_lock(&pl->m);
+    pl->sleepers++;
+    while (atomic_load(&pl->gen) == seen && !atomic_load(&pl->quit))
+        pthread_cond_wait(&pl->go, &pl->m);
+    pl->sleepers--;
+    long g = atomic_load(&pl->gen);
+    pthread_mutex_unlock(&pl->m);
+    return g;
+}
 
 static void *worker_main(void *p)
 {
@@ -33,37 +69,43 @@ static void *worker_main(void *p)
     free(p);
     gr_pool *pl = sa.pool;
     long seen = 0;
-    pthread_mutex_lock(&pl->m);
     for (;;) {
-        while (pl->gen == seen && !pl->quit)
-            pthread_cond_wait(&pl->go, &pl->m);
-        if (pl->quit)
+        seen = wait_job(pl, seen);
+        if (atomic_load(&pl->quit))
             break;
-        seen = pl->gen;
-        pthread_mutex_unlock(&pl->m);
         pl->fn(pl->arg, sa.w);
-        pthread_mutex_lock(&pl->m);
-        if (--pl->pending == 0)
-            pthread_cond_signal(&pl->done);
+        if (atomic_fetch_sub_explicit(&pl->pending, 1, memory_order_acq_rel) == 1) {
+            pthread_mutex_lock(&pl->m);   /* the caller may be about to block */
+            if (pl->waiting)
+                pthread_cond_signal(&pl->done);
+            pthread_mutex_unlock(&pl->m);
+        }
     }
-    pthread_mutex_unlock(&pl->m);
     return NULL;
 }
 
 /* run fn(arg, w) for every worker w, the caller being worker 0; returns when all are done */
 void gr_pool_run(gr_pool *pl, void (*fn)(void *, int), void *arg)
 {
-    pthread_mutex_lock(&pl->m);
     pl->fn = fn;
     pl->arg = arg;
-    pl->pending = pl->n - 1;
-    pl->gen++;
-    pthread_cond_broadcast(&pl->go);
+    atomic_store(&pl->pending, pl->n - 1);
+    pthread_mutex_lock(&pl->m);
+    atomic_fetch_add_explicit(&pl->gen, 1, memory_order_release);
+    if (pl->sleepers)
+        pthread_cond_broadcast(&pl->go);
     pthread_mutex_unlock(&pl->m);
     fn(arg, 0);
+    for (int s = 0; s < GR_SPIN && atomic_load_explicit(&pl->pending, memory_order_acquire);
+         s++)
+        relax();
+    if (!atomic_load_explicit(&pl->pending, memory_order_acquire))
+        return;
     pthread_mutex_lock(&pl->m);
-    while (pl->pending > 0)
+    pl->waiting = 1;
+    while (atomic_load(&pl->pending) > 0)
         pthread_cond_wait(&pl->done, &pl->m);
+    pl->waiting = 0;
     pthread_mutex_unlock(&pl->m);
 }
 
@@ -95,7 +137,7 @@ static void pool_destroy(gr_pool *pl)
     if (!pl)
         return;
     pthread_mutex_lock(&pl->m);
-    pl->quit = 1;
+    atomic_store(&pl->quit, 1);
     pthread_cond_broadcast(&pl->go);
     pthread_mutex_unlock(&pl->m);
     for (int w = 1; w < pl->n; w++)
@@ -159,6 +201,7 @@ int gr_workers_reserve(gr_sim *sim, size_t n)
                 return GR_ERR_NOMEM;
         }
     sim->wcap = cap;
+    sim->wdirty = true;   /* the grown tails are not zero */
     return GR_OK;
 }
 

@@ -259,10 +259,11 @@ void gr_wall_candidates_free(gr_wall *w)
     w->cand_ok = false;
 }
 
-void gr_walls_invalidate(gr_sim *sim)
+void gr_sim_layout_changed(gr_sim *sim)
 {
     for (int k = 0; k < sim->nwalls; k++)
         sim->walls[k].cand_ok = false;
+    sim->wdirty = true;
 }
 
 static bool wall_fixed(const gr_wall *w)
