@@ -134,7 +134,7 @@ typedef struct gr_wall {
     long escaped;              /* particles deleted after escaping through it, whole run */
     /* a fixed boundary (ops->fixed) is asked only about its candidates: the particles
      * within a skin of it at the neighbour build numbered cand_build (core/walls.c) */
-    bool fixed;
+    bool full_scan;            /* GRANITE_WALL_FULL_SCAN set at creation: never candidates */
     bool cand_ok;
     size_t cand_build;
     int32_t *cand;

@@ -168,6 +168,8 @@ static int read_walls(gr_sim *sim, gr_diag *d)
         char who[300];
         snprintf(who, sizeof who, "%s: wall '%s'", WHERE(g), w->name);
         w->own_chain = cc != NULL;
+        /* for tests and diagnosis: ask fixed boundaries about every particle every step */
+        w->full_scan = getenv("GRANITE_WALL_FULL_SCAN") != NULL;
         rc = cc ? gr_chain_build(&w->chain, cc, &sim->chain, sim->sc, sim->reg, &ctx, who, d)
                 : GR_OK;
         if (!cc)

@@ -270,7 +270,7 @@ static bool wall_fixed(const gr_wall *w)
 {
     size_t end = offsetof(gr_boundary_ops, fixed) + sizeof w->ops->fixed;
     return w->ops->struct_size >= end && w->ops->fixed && w->ops->fixed(w->slot.self) == 1 &&
-           !getenv("GRANITE_WALL_FULL_SCAN");
+           !w->full_scan;
 }
 
 static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)

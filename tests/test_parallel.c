@@ -1,0 +1,132 @@
+/* What the fast paths of issue 7 must not change. Two threads give the same result on every
+ * run (the private sums are added in worker order over fixed index bands) and agree with one
+ * thread to round-off; fixed walls asked only about their candidates (particles within a
+ * skin at the last neighbour build) give exactly the result of asking about every particle
+ * every step (GRANITE_WALL_FULL_SCAN). The scene: 5400 grains on a lattice with a little
+ * room, dropped onto a moving belt between two walls, with friction and rolling resistance,
+ * so that many neighbour lists are rebuilt while contacts form and slide. */
+#include "support.h"
+#include "t_scene.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *scene =
+    "dimension = 2;\ngravity = [0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; };\n"
+    "  tangential = { law = \"coulomb\"; mu = 0.5; };\n"
+    "  rolling = { law = \"a\"; mu_r = 0.2; }; };\n"
+    "walls = ( { name = \"floor\"; law = \"belt\"; point = [0.0, 0.0]; normal = [0.0, 1.0];\n"
+    "            speed = 0.05; },\n"
+    "  { name = \"left\"; law = \"wall\"; point = [-0.15, 0.0]; normal = [1.0, 0.0]; },\n"
+    "  { name = \"right\"; law = \"wall\"; point = [0.15, 0.0]; normal = [-1.0, 0.0]; } );\n"
+    "particles = ( { generator = \"lattice\"; min = [-0.15, 0.0]; max = [0.15, 0.18];\n"
+    "  spacing = 0.0033; radius = [0.0014, 0.0016]; jitter = 0.5; seed = 4; } );\n"
+    "time = { step = \"auto\"; };\n";
+
+#define STEPS 5000
+
+typedef struct state {
+    size_t n;
+    double *x, *v;
+} state;
+
+static state run_for(int threads, long steps)
+{
+    t_sim t;
+    t_sim_open_threads(&t, scene, threads);
+    t_step(t.sim, steps);
+    state s = {.n = gr_sim_count(t.sim)};
+    s.x = malloc(2 * s.n * sizeof(double));
+    s.v = malloc(2 * s.n * sizeof(double));
+    assert_non_null(s.x);
+    assert_non_null(s.v);
+    for (int a = 0; a < 2; a++) {
+        memcpy(s.x + a * s.n, gr_sim_field(t.sim, GR_FIELD_POSITION, a), s.n * sizeof(double));
+        memcpy(s.v + a * s.n, gr_sim_field(t.sim, GR_FIELD_VELOCITY, a), s.n * sizeof(double));
+    }
+    print_message("%d thread(s): %zu grains, %zu contacts after %ld steps (%.3g s)\n", threads,
+                  s.n, gr_sim_contact_count(t.sim), steps, gr_sim_time(t.sim));
+    t_sim_close(&t);
+    return s;
+}
+
+static state run(int threads)
+{
+    return run_for(threads, STEPS);
+}
+
+static void state_free(state *s)
+{
+    free(s->x);
+    free(s->v);
+}
+
+static double max_diff(const double *a, const double *b, size_t n)
+{
+    double m = 0;
+    for (size_t i = 0; i < n; i++)
+        m = fmax(m, fabs(a[i] - b[i]));
+    return m;
+}
+
+static void same_bits(const state *a, const state *b, const char *what)
+{
+    assert_int_equal(a->n, b->n);
+    if (memcmp(a->x, b->x, 2 * a->n * sizeof(double)) ||
+        memcmp(a->v, b->v, 2 * a->n * sizeof(double)))
+        fail_msg("%s: not bit-identical (max |dx| %.3g m, |dv| %.3g m/s)", what,
+                 max_diff(a->x, b->x, 2 * a->n), max_diff(a->v, b->v, 2 * a->n));
+}
+
+static void two_threads_repeat(void **st)
+{
+    (void)st;
+    state a = run(2), b = run(2);
+    same_bits(&a, &b, "two runs with 2 threads");
+    state_free(&a);
+    state_free(&b);
+}
+
+/* The sums differ only in the order of additions, and the grains' collisions amplify that
+ * round-off exponentially: measured on this scene, the largest position difference between
+ * one and two threads is 0 up to step 1000, 2.8e-17 m at step 2000, 2.7e-7 m at 3000 and
+ * 1.6e-3 m at 5000 (as two serial runs started 1e-17 m apart would part). So agreement is
+ * checked at step 2000, with 2546 contacts formed and the parallel pass in use, while the
+ * difference is still round-off: 1e-12 m. A force lost or counted twice for one step moves a
+ * grain by F dt^2 / m, above 1e-9 m here. */
+static void one_and_two_threads_agree(void **st)
+{
+    (void)st;
+    state a = run_for(1, 2000), b = run_for(2, 2000);
+    assert_int_equal(a.n, b.n);
+    double dx = max_diff(a.x, b.x, 2 * a.n), dv = max_diff(a.v, b.v, 2 * a.n);
+    print_message("1 vs 2 threads: max |dx| %.3g m, max |dv| %.3g m/s\n", dx, dv);
+    assert_true(dx < 1e-12);
+    state_free(&a);
+    state_free(&b);
+}
+
+static void wall_candidates_exact(void **st)
+{
+    (void)st;
+    state a = run(1);
+    setenv("GRANITE_WALL_FULL_SCAN", "1", 1);
+    state b = run(1);
+    unsetenv("GRANITE_WALL_FULL_SCAN");
+    same_bits(&a, &b, "candidates against a full scan of every wall");
+    state_free(&a);
+    state_free(&b);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(two_threads_repeat),
+        cmocka_unit_test(one_and_two_threads_agree),
+        cmocka_unit_test(wall_candidates_exact),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
