@@ -17,6 +17,13 @@ option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no 
 # it GCC will not turn the contact loops' selects into vector code (docs/performance.md).
 add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno
                     -fno-trapping-math)
+# GRANITE_NATIVE: code for this machine's CPU (AVX2/AVX-512 where it has them); measured
+# 16 % faster on the peer scene (docs/performance.md), but the binaries may not run on an
+# older CPU, so it is off by default and for packages
+option(GRANITE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+if(GRANITE_NATIVE)
+  add_compile_options(-march=native)
+endif()
 # The default build keeps its debug info but optimises like Release: -O3 vectorises the
 # plugin batches, which -O2 leaves scalar (measured in docs/performance.md).
 add_compile_options($<$<CONFIG:RelWithDebInfo>:-O3>)

@@ -1,6 +1,12 @@
 /* Contacts: the core computes geometry and relative velocities, packs contacts into
  * structure-of-arrays batches, runs the plugin chain once per batch and scatters the forces
- * and torques. Particle pairs and particle-wall contacts share this path. */
+ * and torques. Particle pairs and particle-wall contacts share this path.
+ *
+ * The pair path is the hot loop of a run, in three passes per batch of 256 contacts (see
+ * docs/performance.md for what each change measured): a scan of the neighbour list that
+ * keeps touching pairs without branching on the test; the geometry, a straight loop with
+ * literal flags that GCC vectorises; then history in, the chain, history out, and the
+ * scatter of forces. */
 #include "internal.h"
 
 #include <math.h>
@@ -370,6 +376,7 @@ typedef struct par_job {
     size_t span_build;
     int span_nw;
     bool span_ok;
+    double kick_h;             /* the reduction also kicks by this (0: no kick) */
 } par_job;
 
 /* With spatially sorted particles a worker's rows touch a band of indices barely wider
@@ -417,6 +424,10 @@ static void pair_job(void *arg, int w)
     j->dg[w].msg[0] = 0;
     j->rc[w] = pairs_range(sim, sim->wbb[w], split_row(&sim->nb, w, j->nw),
                            split_row(&sim->nb, w + 1, j->nw), &j->out[w], &j->dg[w]);
+    /* worker 0 owns the particle arrays, so it adds the walls' forces while the others
+     * finish their pairs: the walls cost no pass of their own */
+    if (w == 0 && !j->rc[0] && sim->nwalls)
+        j->rc[0] = gr_walls_compute(sim, &j->dg[0]);
 }
 
 /* each worker adds a slice of particles, the other workers' arrays in fixed order, and
@@ -443,17 +454,20 @@ static void reduce_job(void *arg, int w)
             }
         }
     }
+    if (j->kick_h != 0)   /* the slice's forces are complete: the closing half kick */
+        gr_kick_slice(&j->sim->p, j->sim->dim, j->kick_h, lo, hi);
 }
 
 size_t gr_pair_job_size(void) { return sizeof(par_job); }
 
-static int pairs_parallel(gr_sim *sim, gr_diag *d)
+static int pairs_parallel(gr_sim *sim, double kick_h, gr_diag *d)
 {
     if (gr_workers_reserve(sim, sim->p.n))
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
     par_job *j = sim->job;
     j->sim = sim;
     j->nw = sim->nthreads;
+    j->kick_h = kick_h;
     if (!j->span_ok || j->span_build != sim->nb.builds || j->span_nw != j->nw ||
         sim->wdirty)
         find_spans(sim, j);
@@ -468,7 +482,6 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
         sim->wdirty = false;
     }
     gr_pool_run(sim->pool, pair_job, j);
-    gr_pool_run(sim->pool, reduce_job, j);
     sim->ncontacts = 0;
     int rc = GR_OK;
     for (int w = 0; w < j->nw; w++) {
@@ -479,16 +492,22 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
         }
     }
     sim->wdirty = rc != GR_OK;
+    if (!rc)
+        gr_pool_run(sim->pool, reduce_job, j);
     return rc;
 }
 
-int gr_pairs_compute(gr_sim *sim, gr_diag *d)
+int gr_contact_forces(gr_sim *sim, double kick_h, gr_diag *d)
 {
     if (sim->pool && sim->nb.npairs > 4096)
-        return pairs_parallel(sim, d);
+        return pairs_parallel(sim, kick_h, d);
     range_out o = {0};
     own_targets(sim, &o);
     int rc = pairs_range(sim, sim->bb, 0, sim->nb.nrows, &o, d);
     sim->ncontacts = o.ncontact;
+    if (!rc && sim->nwalls)
+        rc = gr_walls_compute(sim, d);
+    if (!rc && kick_h != 0)
+        gr_kick_slice(&sim->p, sim->dim, kick_h, 0, sim->p.n);
     return rc;
 }

@@ -264,7 +264,10 @@ int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d);
 int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d);
 int gr_generate_particles(gr_sim *sim, gr_diag *d);
 void gr_batch_bind(gr_batch_buf *bb, int dim);
-int gr_pairs_compute(gr_sim *sim, gr_diag *d);
+/* pair and wall forces added to f and t; then, with kick_h != 0, v += kick_h f / m (and the
+ * spin) for every particle, in the same pass over the threads */
+int gr_contact_forces(gr_sim *sim, double kick_h, gr_diag *d);
+void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
 /* history of the n batch entries between bb->hist and where each lives (bb->home) */
 void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S);

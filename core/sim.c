@@ -37,9 +37,7 @@ int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
     zero_forces(sim);
     if (sim->has_gravity)
         add_gravity(sim);
-    int rc = gr_pairs_compute(sim, d);
-    if (!rc && sim->nwalls)
-        rc = gr_walls_compute(sim, d);
+    int rc = gr_contact_forces(sim, 0, d);
     sim->forces_valid = rc == GR_OK;
     return rc;
 }
@@ -71,7 +69,7 @@ static void run_slices(gr_sim *sim, void (*fn)(void *, int), step_job *j)
         fn(j, 0);
 }
 
-static void kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
+void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
 {
     for (int a = 0; a < dim; a++) {
         double *restrict v = p->v[a];
@@ -100,7 +98,7 @@ static void advance_job(void *arg, int w)
     gr_particles *p = &sim->p;
     size_t lo, hi;
     slice_of(p->n, w, j->nw, &lo, &hi);
-    kick_slice(p, sim->dim, j->h, lo, hi);
+    gr_kick_slice(p, sim->dim, j->h, lo, hi);
     for (int a = 0; a < sim->dim; a++) {
         double *restrict x = p->x[a], *restrict f = p->f[a];
         const double *restrict v = p->v[a], *restrict m = p->m;
@@ -125,20 +123,6 @@ static void advance_job(void *arg, int w)
         for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
             memset(p->t[a] + lo, 0, (hi - lo) * sizeof(double));
     j->moved[w] = moved;
-}
-
-static void kick_job(void *arg, int w)
-{
-    step_job *j = arg;
-    size_t lo, hi;
-    slice_of(j->sim->p.n, w, j->nw, &lo, &hi);
-    kick_slice(&j->sim->p, j->sim->dim, j->h, lo, hi);
-}
-
-static void kick(gr_sim *sim, double h)
-{
-    step_job j = {.h = h};
-    run_slices(sim, kick_job, &j);
 }
 
 /* returns whether the neighbour list must be rebuilt for the new positions */
@@ -180,31 +164,22 @@ static int refresh_neighbours(gr_sim *sim, bool moved, gr_diag *d)
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
 }
 
-/* the forces of the new positions, on arrays that advance() left holding gravity */
-static int forces_after_advance(gr_sim *sim, gr_diag *d)
-{
-    int rc = gr_pairs_compute(sim, d);
-    if (!rc && sim->nwalls)
-        rc = gr_walls_compute(sim, d);
-    sim->forces_valid = rc == GR_OK;
-    return rc;
-}
-
 static int step_body(gr_sim *sim, gr_diag *d)
 {
     double dt = sim->dt;
-    /* velocity Verlet: half kick, drift, forces at the new positions, half kick; symplectic
-     * Euler: v from the old forces, then x */
+    /* velocity Verlet: half kick, drift, forces at the new positions, half kick (done by
+     * the force pass once each particle's sum is complete); symplectic Euler: v from the
+     * old forces, then x */
     bool verlet = sim->integrator == 0;
     bool moved = advance(sim, verlet ? 0.5 * dt : dt, dt);
     int rc = refresh_neighbours(sim, moved, d);
     if (rc)
         return rc;
     sim->time += dt;
-    if ((rc = forces_after_advance(sim, d)))
+    rc = gr_contact_forces(sim, verlet ? 0.5 * dt : 0, d);   /* f held gravity: advance() */
+    sim->forces_valid = rc == GR_OK;
+    if (rc)
         return rc;
-    if (verlet)
-        kick(sim, 0.5 * dt);
     sim->step++;
     return sim->guard_now ? gr_guard_state(sim, true, d) : GR_OK;
 }
