@@ -50,10 +50,9 @@ static int arrays(gr_particles *p, double **list[32])
     return n;
 }
 
-int gr_particles_reserve(gr_particles *p, size_t cap)
+/* every array to exactly cap entries */
+static int resize_all(gr_particles *p, size_t cap)
 {
-    if (cap <= p->cap)
-        return GR_OK;
     double **list[32];
     int n = arrays(p, list);
     for (int k = 0; k < n; k++)
@@ -65,22 +64,17 @@ int gr_particles_reserve(gr_particles *p, size_t cap)
     return GR_OK;
 }
 
+int gr_particles_reserve(gr_particles *p, size_t cap)
+{
+    return cap <= p->cap ? GR_OK : resize_all(p, cap);
+}
+
 /* capacity down to the count, once a scene's particles are all made: growth by doubling
  * would otherwise keep up to twice the memory for the whole run */
 int gr_particles_shrink(gr_particles *p)
 {
     size_t cap = p->n > 0 ? p->n : 1;
-    if (cap >= p->cap)
-        return GR_OK;
-    double **list[32];
-    int n = arrays(p, list);
-    for (int k = 0; k < n; k++)
-        if (grow(list[k], cap))
-            return GR_ERR_NOMEM;
-    if (grow_i(&p->id, cap) || grow_i(&p->mat, cap) || grow_i(&p->layer, cap))
-        return GR_ERR_NOMEM;
-    p->cap = cap;
-    return GR_OK;
+    return cap >= p->cap ? GR_OK : resize_all(p, cap);
 }
 
 int gr_particles_init(gr_particles *p, int dim, bool rot, size_t cap)

@@ -236,47 +236,46 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
  * descriptor's state_size_2d); it needs no rotation as the contact turns, which saves the
  * two square roots and divisions of the 3D projection. Written with selects instead of
  * branches: whether a contact loads, unloads or slides changes from one contact to the
- * next, and the mispredicted branches cost more than computing both sides. 'one_mat' (a
- * literal at the call sites) skips the pair table when the scene has a single material. */
-static inline void compute2(const coulomb *c, gr_contact_batch *b, int mindlin, int one_mat,
-                            size_t stride)
+ * next, and the mispredicted branches cost more than computing both sides. */
+/* One 2D contact: the spring s (in: last step's, out: this step's) along the tangent
+ * t = (tx, ty) at stiffness kt; kp the last Mindlin kt (kp < 0: constant kt, no loading
+ * rescale). Returns the tangential force along t. */
+__attribute__((always_inline)) static inline double
+spring2(double *s, double kt, double kp, double tx, double ty, double v0, double v1,
+        double mu_fn, double gt, double dt)
 {
-    const size_t n = b->n;
-    const double mu = c->mu, gt = c->gamma_t, dt = b->dt, g8 = c->g8 ? c->g8[0] : 0.0;
-    const double *restrict n0 = b->nrm[0], *restrict n1 = b->nrm[1];
-    const double *restrict v0 = b->vt[0], *restrict v1 = b->vt[1];
-    const double *restrict fn = b->fn, *restrict reff = b->reff, *restrict delta = b->delta;
-    double *restrict f0 = b->ft[0], *restrict f1 = b->ft[1];
-    char *restrict state = b->state;
-    for (size_t k = 0; k < n; k++) {
-        double *st = (double *)(state + k * stride);
-        double kt = mindlin && one_mat ? g8 * sqrt(reff[k] * delta[k])
-                                       : stiffness(c, b, k, mindlin);
-        /* kt = 0 only for a Mindlin contact at zero overlap, where there is no spring */
-        double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);   /* never divides by 0: vectorisable */
-        inv_kt = kt > 0.0 ? inv_kt : 0.0;
-        double s0 = st[0];
-        if (mindlin) {   /* step 0 on the scalar spring */
-            double kp = st[1];
-            s0 *= (kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0;   /* & keeps it branch-free */
+    /* kt = 0 only for a Mindlin contact at zero overlap, where there is no spring */
+    double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);   /* never divides by 0: vectorisable */
+    inv_kt = kt > 0.0 ? inv_kt : 0.0;
+    double s0 = *s * ((kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0);   /* step 0; & not && */
+    double vts = v0 * tx + v1 * ty;
+    double sp = s0 + vts * dt;
+    double f = -kt * sp - gt * vts;
+    int slides = fabs(f) > mu_fn;
+    double fs = copysign(mu_fn, f);
+    *s = slides ? -(fs + gt * vts) * inv_kt : sp;
+    return slides ? fs : f;
+}
+
+static void compute2(const coulomb *c, gr_contact_batch *b, int mindlin)
+{
+    const double mu = c->mu, gt = c->gamma_t, dt = b->dt;
+    for (size_t k = 0; k < b->n; k++) {
+        double *st = slot(b, k), kt = stiffness(c, b, k, mindlin);
+        double kp = mindlin ? st[1] : -1.0;
+        if (mindlin)
             st[1] = kt;
-        }
-        double tx = -n1[k], ty = n0[k];
-        double vts = v0[k] * tx + v1[k] * ty;
-        double sp = s0 + vts * dt;
-        double f = -kt * sp - gt * vts, cap = mu * fabs(fn[k]);
-        int slides = fabs(f) > cap;
-        double fs = copysign(cap, f);
-        st[0] = slides ? -(fs + gt * vts) * inv_kt : sp;
-        f = slides ? fs : f;
-        f0[k] = f * tx;
-        f1[k] = f * ty;
+        double tx = -b->nrm[1][k], ty = b->nrm[0][k];
+        double f = spring2(&st[0], kt, kp, tx, ty, b->vt[0][k], b->vt[1][k],
+                           mu * fabs(b->fn[k]), gt, dt);
+        b->ft[0][k] = f * tx;
+        b->ft[1][k] = f * ty;
     }
 }
 
 /* The common 2D case as its own loop, so the compiler sees only locals and restrict arrays
  * and vectorises it: one material (g8 a constant), Mindlin kt, and coulomb the only slot
- * with history (a literal stride of 16 bytes). Same arithmetic as compute2. */
+ * with history (a literal stride of 16 bytes). */
 static void compute2_fast(size_t n, double g8, double mu, double gt, double dt,
                           const double *restrict reff, const double *restrict delta,
                           const double *restrict fn, const double *restrict n0,
@@ -285,20 +284,10 @@ static void compute2_fast(size_t n, double g8, double mu, double gt, double dt,
                           double *restrict st)
 {
     for (size_t k = 0; k < n; k++) {
-        double kt = g8 * sqrt(reff[k] * delta[k]);
-        double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);
-        inv_kt = kt > 0.0 ? inv_kt : 0.0;
-        double kp = st[2 * k + 1];
-        double s0 = st[2 * k] * ((kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0);
+        double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[2 * k + 1];
         st[2 * k + 1] = kt;
         double tx = -n1[k], ty = n0[k];
-        double vts = v0[k] * tx + v1[k] * ty;
-        double sp = s0 + vts * dt;
-        double f = -kt * sp - gt * vts, cap = mu * fabs(fn[k]);
-        int slides = fabs(f) > cap;
-        double fs = copysign(cap, f);
-        st[2 * k] = slides ? -(fs + gt * vts) * inv_kt : sp;
-        f = slides ? fs : f;
+        double f = spring2(&st[2 * k], kt, kp, tx, ty, v0[k], v1[k], mu * fabs(fn[k]), gt, dt);
         f0[k] = f * tx;
         f1[k] = f * ty;
     }
@@ -315,9 +304,9 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
         compute2_fast(b->n, c->g8[0], c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,
                       b->nrm[0], b->nrm[1], b->vt[0], b->vt[1], b->ft[0], b->ft[1], b->state);
     else if (b->dim == 2 && c->g8)
-        compute2(c, b, 1, c->n_mat == 1, b->state_stride);
+        compute2(c, b, 1);
     else if (b->dim == 2)
-        compute2(c, b, 0, 0, b->state_stride);
+        compute2(c, b, 0);
     else if (c->g8)
         compute3(c, b, 1);
     else
