@@ -220,8 +220,8 @@ static double run_pile(const pile_case *pc)
     char text[4096];
     scene_text(pc, text, sizeof text);
     gr_registry *reg;
-    gr_scenario *sc;
-    gr_sim *sim;
+    gr_scenario *sc = NULL;
+    gr_sim *sim = NULL;
     gr_diag d = {0};
     settle_track st = {.since = NAN};
     gr_run_options opt = {.on_step = on_step, .user = &st};

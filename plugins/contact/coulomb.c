@@ -247,7 +247,7 @@ spring2(double *s, double kt, double kp, double tx, double ty, double v0, double
     /* kt = 0 only for a Mindlin contact at zero overlap, where there is no spring */
     double inv_kt = 1.0 / (kt > 0.0 ? kt : 1.0);   /* never divides by 0: vectorisable */
     inv_kt = kt > 0.0 ? inv_kt : 0.0;
-    double s0 = *s * ((kt > kp) & (kp > 0.0) ? kp * inv_kt : 1.0);   /* step 0; & not && */
+    double s0 = *s * (((kt > kp) & (kp > 0.0)) ? kp * inv_kt : 1.0);   /* step 0; & not && */
     double vts = v0 * tx + v1 * ty;
     double sp = s0 + vts * dt;
     double f = -kt * sp - gt * vts;
