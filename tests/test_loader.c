@@ -258,6 +258,14 @@ static void refuses_short_descriptor(void **state)
     expect_refused("fx_short", parts, 1);
 }
 
+/* ABI 1.1: the 2D history may be smaller than the 3D one, never larger */
+static void refuses_larger_2d_state(void **state)
+{
+    (void)state;
+    const char *parts[] = {"plugin 'fx-state2d'", "state_size_2d 16 is larger than state_size 8"};
+    expect_refused("fx_state2d", parts, 2);
+}
+
 static void refuses_missing_query_symbol(void **state)
 {
     (void)state;
@@ -320,6 +328,7 @@ int main(void)
         cmocka_unit_test(refuses_other_major),
         cmocka_unit_test(refuses_newer_minor),
         cmocka_unit_test(refuses_short_descriptor),
+        cmocka_unit_test(refuses_larger_2d_state),
         cmocka_unit_test(refuses_missing_query_symbol),
         cmocka_unit_test(refuses_null_create),
         cmocka_unit_test(refuses_null_compute),

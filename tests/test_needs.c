@@ -169,6 +169,10 @@ static void laws_bring_their_fields(void **state)
         assert_int_equal(line_has(out, "fields", "omega[1] torque[1]"), c->spin);
         assert_int_equal(line_has(out, "fields", "history"), c->history);
         assert_int_equal(line_has(out, "passes", "spin-integration"), c->spin);
+        /* ABI 1.1 state_size_2d: the 2D spring is one signed length and the last kt, 16
+         * bytes per pair, where 3D keeps 32 (spin_in_3d) */
+        if (!strcmp(c->what, "coulomb"))
+            assert_true(line_has(out, "fields", "history[16 B/contact]"));
         free(out);
         t_sim_close(&t);
     }
@@ -190,6 +194,9 @@ static void spin_in_3d(void **state)
     expect_translation(t.sim);
     expect_spin(t.sim, 1);
     assert_true(gr_sim_has_field(t.sim, GR_FIELD_HISTORY));
+    char *out = describe(t.sim);
+    assert_true(line_has(out, "fields", "history[32 B/contact]"));   /* the 3-vector spring */
+    free(out);
     t_sim_close(&t);
 }
 
