@@ -360,6 +360,31 @@ static const char *type_name(gr_param_type t)
     return (unsigned)t < 5 ? n[t] : "?";
 }
 
+static int by_kind_name(const void *a, const void *b)
+{
+    const gr_plugin *x = *(const gr_plugin *const *)a, *y = *(const gr_plugin *const *)b;
+    return x->kind != y->kind ? (int)x->kind - (int)y->kind : strcmp(x->name, y->name);
+}
+
+/* " kind name, kind name...)" to stderr, sorted (the search path's order is the file
+ * system's), of one kind when have_kind */
+static void list_known(const gr_registry *reg, int have_kind, gr_kind kind)
+{
+    size_t n = 0, cap = gr_registry_count(reg);
+    const gr_plugin **all = malloc((cap + 1) * sizeof *all);
+    for (size_t k = 0; all && k < cap; k++) {
+        const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
+        if (!have_kind || p->kind == kind)
+            all[n++] = p;
+    }
+    if (all)
+        qsort(all, n, sizeof *all, by_kind_name);
+    for (size_t k = 0; k < n; k++)
+        fprintf(stderr, "%s %s %s", k ? "," : "", gr_kind_name(all[k]->kind), all[k]->name);
+    fprintf(stderr, "%s)\n", n ? "" : " none");
+    free(all);
+}
+
 static void show_plugin(const gr_plugin *p, const char *file)
 {
     printf("%s plugin '%s' %s\n  %s\n  file: %s\n  ABI %u.%u, history %zu bytes per contact",
@@ -430,10 +455,13 @@ int cmd_plugins(int argc, char **argv)
             printf("%-10s %-12s %-6s %s\n", gr_kind_name(p->kind), p->name, p->version,
                    p->summary);
     }
-    gr_registry_close(reg);
-    if (name && !found) {
-        fprintf(stderr, "granite plugins: no plugin named '%s'\n", name);
+    if (name && !found) {   /* say what there is (of that kind, with --kind) */
+        fprintf(stderr, "granite plugins: no %s%splugin named '%s' (known:",
+                have_kind ? gr_kind_name(kind) : "", have_kind ? " " : "", name);
+        list_known(reg, have_kind, kind);
+        gr_registry_close(reg);
         return EXIT_INPUT;
     }
+    gr_registry_close(reg);
     return EXIT_OK;
 }

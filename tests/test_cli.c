@@ -285,9 +285,12 @@ static void plugins_unknown(void **state)
     char *out;
     assert_int_equal(t_cli(NULL, "plugins no-such-law", &out), EXIT_INPUT);
     assert_has(out, "no plugin named 'no-such-law'");
+    assert_has(out, "normal hertz");   /* and what there is instead */
+    assert_has(out, "rolling c");
     free(out);
-    /* a real name under another kind is still not there */
+    /* a real name under another kind is still not there; the list is of that kind */
     assert_int_equal(t_cli(NULL, "plugins --kind rolling hertz", &out), EXIT_INPUT);
+    assert_has(out, "no rolling plugin named 'hertz' (known: rolling a, rolling b, rolling c)");
     free(out);
     assert_int_equal(t_cli(NULL, "plugins --kind twisting", &out), EXIT_USAGE);
     assert_has(out, "unknown kind 'twisting'");
