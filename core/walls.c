@@ -79,8 +79,8 @@ static void apply_walls(emit_ctx *c, size_t n)
             p->t[2][i] += -bb->arm_i[k] * (nx * fy - ny * fx) + bb->mr[2][k];
             continue;
         }
-        const double nz = bb->nrm[2][k], fz = bb->ft[2][k];
-        double cr[3] = {ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx};
+        double cr[3];
+        gr_cross(cr, (double[3]){nx, ny, bb->nrm[2][k]}, (double[3]){fx, fy, bb->ft[2][k]});
         for (int a = 0; a < 3; a++)
             p->t[a][i] += -bb->arm_i[k] * cr[a] + bb->mr[a][k];
     }
