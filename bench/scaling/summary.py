@@ -43,6 +43,21 @@ def main():
             rss * 1024.0 / n))
     print("ns/p-st: wall time x threads per particle-step (core-nanoseconds); speedup: wall "
           "rate against 1 thread at the same N")
+    # the two targets of issue 7 that this benchmark measures (docs/performance.md)
+    if len(one_thread) >= 2:
+        cost = {n: 1e9 / r for n, r in one_thread.items()}
+        lo, hi = min(cost), max(cost)
+        ratio = cost[hi] / cost[lo]
+        print("cost per particle-step, 1 thread: %.1f ns at N = %d, %.1f ns at N = %d: "
+              "%.2fx (flat within 20%%: %s)" % (cost[lo], lo, cost[hi], hi, ratio,
+                                                 "yes" if ratio <= 1.2 else "no"))
+    for n in sorted(one_thread):
+        if (n, 2) in groups and groups[(n, 2)]["runs"]:
+            g, s = groups[(n, 2)], groups[(n, 2)]["setup"] or dict(wall=0.0)
+            wall = statistics.median(r["wall"] for r in g["runs"]) - s["wall"]
+            sp = float(n) * g["runs"][0]["steps"] / wall / one_thread[n] if wall > 0 else 0
+            print("two threads at N = %d: %.2fx one thread (target 1.8x: %s)" % (
+                n, sp, "met" if sp >= 1.8 else "not met"))
 
 
 if __name__ == "__main__":
