@@ -106,9 +106,9 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
 int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
                      gr_diag *d);
 int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d);
-/* true when the list does not fit the particles (none yet, other count), or with moves
- * when some particle has moved more than half the skin since the build */
-bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p, bool moves);
+/* true when the list does not fit the particles (none yet, another count); whether they
+ * have moved too far is tested by the step's first pass (core/sim.c, advance_job) */
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
 void gr_neigh_free(gr_neigh *nb);
 
 /* ---- walls ---------------------------------------------------------------------------- */

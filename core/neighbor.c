@@ -207,23 +207,9 @@ nomem:
                        "particles)", p->n);
 }
 
-bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p, bool moves)
+bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p)
 {
-    if (!nb->start || nb->nrows != p->n)
-        return true;
-    if (!moves)   /* the caller has tested the displacements itself */
-        return false;
-    double lim = 0.25 * nb->skin * nb->skin;
-    for (size_t i = 0; i < p->n; i++) {
-        double r2 = 0;
-        for (int a = 0; a < p->dim; a++) {
-            double dx = p->x[a][i] - p->x0[a][i];
-            r2 += dx * dx;
-        }
-        if (r2 > lim)
-            return true;
-    }
-    return false;
+    return !nb->start || nb->nrows != p->n;
 }
 
 void gr_neigh_free(gr_neigh *nb)

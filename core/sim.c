@@ -1,6 +1,6 @@
 /* Time stepping: velocity Verlet (or symplectic Euler) for translation and spin, stages, and
- * the force pass. Only the passes a scene needs run: no spin update without rotation, no
- * gravity pass without gravity, no wall pass without walls. */
+ * the force pass. Only the work a scene needs is done: no spin update without rotation, no
+ * gravity term without gravity, no wall pass without walls. */
 #include "internal.h"
 
 #include <math.h>
@@ -8,35 +8,30 @@
 #include <string.h>
 #include <time.h>
 
-static void zero_forces(gr_sim *sim)
-{
-    gr_particles *p = &sim->p;
-    for (int a = 0; a < sim->dim; a++)
-        memset(p->f[a], 0, p->n * sizeof(double));
-    if (p->rot)
-        for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
-            memset(p->t[a], 0, p->n * sizeof(double));
-}
-
-static void add_gravity(gr_sim *sim)
+/* f = m g and t = 0 for particles [lo, hi): what the force pass adds to. An axis without
+ * gravity is cleared without reading the masses. */
+static void reset_forces(gr_sim *sim, size_t lo, size_t hi)
 {
     gr_particles *p = &sim->p;
     for (int a = 0; a < sim->dim; a++) {
-        double g = sim->gravity[a];
-        if (g == 0)
-            continue;
         double *restrict f = p->f[a];
         const double *restrict m = p->m;
-        for (size_t i = 0; i < p->n; i++)
-            f[i] += m[i] * g;
+        const double g = sim->gravity[a];
+        if (g == 0) {
+            memset(f + lo, 0, (hi - lo) * sizeof(double));
+            continue;
+        }
+        for (size_t i = lo; i < hi; i++)
+            f[i] = m[i] * g;
     }
+    if (p->rot)
+        for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
+            memset(p->t[a] + lo, 0, (hi - lo) * sizeof(double));
 }
 
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
 {
-    zero_forces(sim);
-    if (sim->has_gravity)
-        add_gravity(sim);
+    reset_forces(sim, 0, sim->p.n);
     int rc = gr_contact_forces(sim, 0, d);
     sim->forces_valid = rc == GR_OK;
     return rc;
@@ -100,14 +95,12 @@ static void advance_job(void *arg, int w)
     slice_of(p->n, w, j->nw, &lo, &hi);
     gr_kick_slice(p, sim->dim, j->h, lo, hi);
     for (int a = 0; a < sim->dim; a++) {
-        double *restrict x = p->x[a], *restrict f = p->f[a];
-        const double *restrict v = p->v[a], *restrict m = p->m;
-        const double g = sim->gravity[a], dt = j->dt;
-        for (size_t i = lo; i < hi; i++) {
+        double *restrict x = p->x[a];
+        const double *restrict v = p->v[a], dt = j->dt;
+        for (size_t i = lo; i < hi; i++)
             x[i] += dt * v[i];
-            f[i] = m[i] * g;
-        }
     }
+    reset_forces(sim, lo, hi);
     const double lim = 0.25 * sim->nb.skin * sim->nb.skin;
     const double *restrict x = p->x[0], *restrict y = p->x[1];
     const double *restrict z = sim->dim == 3 ? p->x[2] : p->x[0];
@@ -119,9 +112,6 @@ static void advance_job(void *arg, int w)
         double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = zon * (z[i] - z0[i]);
         moved |= dx * dx + dy * dy + dz * dz > lim;
     }
-    if (p->rot)
-        for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
-            memset(p->t[a] + lo, 0, (hi - lo) * sizeof(double));
     j->moved[w] = moved;
 }
 
@@ -156,7 +146,7 @@ static int refresh_neighbours(gr_sim *sim, bool moved, gr_diag *d)
     int rc = check_escapes(sim, sim->step + 1, d);   /* positions of the step being taken */
     if (rc)
         return rc;
-    if (!moved && !gr_neigh_stale(&sim->nb, &sim->p, false))
+    if (!moved && !gr_neigh_stale(&sim->nb, &sim->p))
         return GR_OK;
     if (sim->p.n >= GR_SORT_MIN && sim->nb.builds % GR_SORT_EVERY == 0 &&
         (rc = gr_neigh_sort(&sim->nb, &sim->p, sim->chain.state_size, d)))
@@ -398,18 +388,15 @@ static int stage_end(gr_sim *sim, gr_diag *d)
         unsigned char *kill = calloc(p->n + 1, 1);
         if (!kill)
             return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-        size_t n = 0, n_old = p->n;
+        size_t n = 0;
         for (size_t i = 0; i < p->n; i++)
             n += kill[i] = p->x[sim->dim - 1][i] > st->delete_above;
-        gr_particles_remove_if(p, kill);
-        gr_sim_layout_changed(sim);
-        int rc = gr_neigh_compact(&sim->nb, kill, n_old, sim->chain.state_size, d);
+        int rc = gr_sim_remove(sim, kill, d);
         free(kill);
         if (!rc)
             rc = gr_neigh_build(&sim->nb, p, sim->chain.state_size, d);
         if (rc)
             return rc;
-        sim->forces_valid = false;
         fprintf(sim->log, "granite: stage '%s': deleted %zu particles above %g m, %zu remain\n",
                 st->name, n, st->delete_above, p->n);
     }

@@ -1,7 +1,7 @@
 /* Worker threads for the per-step passes: a small pthread pool whose workers spin briefly
- * and then sleep on a condition variable between jobs. (OpenMP's spinning barriers were measured 10x slower
- * than one thread when other processes share the cores; passive waiting costs a few
- * microseconds per job against milliseconds of work.) Each worker has its own batch buffer
+ * and then sleep on a condition variable between jobs. (OpenMP's unbounded spinning
+ * barriers were measured 10x slower than one thread when other processes share the
+ * cores.) Each worker has its own batch buffer
  * and, after the first, private force and torque arrays that are added in worker order, so
  * a fixed thread count gives bit-identical results. */
 #include "internal.h"
@@ -189,15 +189,18 @@ int gr_workers_reserve(gr_sim *sim, size_t n)
     if (n <= sim->wcap)
         return GR_OK;
     size_t cap = n + n / 4 + 64;
+    /* only the axes the pair pass writes: force in the plane, torque about z in 2D */
     for (int w = 1; w < sim->nthreads; w++)
         for (int a = 0; a < 3; a++) {
-            double *f = realloc(sim->wf[w][a], cap * sizeof(double));
+            bool need_f = a < sim->dim;
+            bool need_t = sim->p.rot && (sim->dim == 3 || a == 2);
+            double *f = need_f ? realloc(sim->wf[w][a], cap * sizeof(double)) : NULL;
             if (f)
                 sim->wf[w][a] = f;
-            double *t = realloc(sim->wt[w][a], cap * sizeof(double));
+            double *t = need_t ? realloc(sim->wt[w][a], cap * sizeof(double)) : NULL;
             if (t)
                 sim->wt[w][a] = t;
-            if (!f || !t)
+            if ((need_f && !f) || (need_t && !t))
                 return GR_ERR_NOMEM;
         }
     sim->wcap = cap;

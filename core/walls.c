@@ -234,14 +234,18 @@ static void finish_stats(const gr_sim *sim, gr_wall *w)
  * same order as a scan of every particle, and results are identical to the bit. */
 
 typedef struct cand_ctx {
-    unsigned char *mark;
-    int32_t *list;
+    unsigned char *mark;       /* n entries: 1 for a candidate */
     size_t n;
+    const gr_wall *w;
+    gr_diag *d;
 } cand_ctx;
 
 static int on_candidate(void *ctx, const gr_wall_hit *h)
 {
     cand_ctx *c = ctx;
+    if (h->p < 0 || (size_t)h->p >= c->n)   /* as on_hit checks: never write past mark */
+        return gr_diag_set(c->d, GR_ERR_PLUGIN, "wall '%s': boundary reported a bad contact "
+                           "(particle %d of %zu)", c->w->name, h->p, c->n);
     c->mark[h->p] = 1;
     return GR_OK;
 }
@@ -279,7 +283,7 @@ static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
     size_t n = p->n;
     gr_wall_candidates_free(w);
     double *grown = malloc((n + 1) * sizeof *grown);
-    cand_ctx c = {.mark = calloc(n + 1, 1)};
+    cand_ctx c = {.mark = calloc(n + 1, 1), .n = n, .w = w, .d = d};
     int rc = grown && c.mark ? GR_OK : GR_ERR_NOMEM;
     if (!rc) {
         for (size_t i = 0; i < n; i++)

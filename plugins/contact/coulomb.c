@@ -236,10 +236,11 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
  * descriptor's state_size_2d); it needs no rotation as the contact turns, which saves the
  * two square roots and divisions of the 3D projection. Written with selects instead of
  * branches: whether a contact loads, unloads or slides changes from one contact to the
- * next, and the mispredicted branches cost more than computing both sides. */
-/* One 2D contact: the spring s (in: last step's, out: this step's) along the tangent
- * t = (tx, ty) at stiffness kt; kp the last Mindlin kt (kp < 0: constant kt, no loading
- * rescale). Returns the tangential force along t. */
+ * next, and the mispredicted branches cost more than computing both sides.
+ *
+ * spring2 is one contact: the spring s (in: last step's, out: this step's) along the
+ * tangent t = (tx, ty) at stiffness kt; kp the last Mindlin kt (kp < 0: constant kt, no
+ * loading rescale). Returns the tangential force along t. */
 __attribute__((always_inline)) static inline double
 spring2(double *s, double kt, double kp, double tx, double ty, double v0, double v1,
         double mu_fn, double gt, double dt)
