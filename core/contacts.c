@@ -10,6 +10,8 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
 #include <string.h>
 
 void gr_batch_bind(gr_batch_buf *bb, int dim)
@@ -104,48 +106,94 @@ void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S)
         copy_words(bb->home[k], bb->hist + k * S, S);
 }
 
+/* Where a pass adds its pairs' forces. Alone, everything goes to the particle arrays f and
+ * t. In a chunk of the parallel pass (halo != NULL) only the chunk's own rows [r0, r1) go
+ * there; a partner outside them goes to the chunk's halo, entry j - lo below r0 and
+ * (r0 - lo) + (j - r1) above r1, hs doubles each (force, then torque), which the
+ * reduction adds in chunk order. */
+typedef struct range_out {
+    double *f[3], *t[3];
+    double *halo;
+    size_t r0, r1, lo;
+    int hs;
+    size_t ncontact;
+} range_out;
+
+static inline double *halo_entry(const range_out *o, size_t j)
+{
+    size_t e = j < o->r0 ? j - o->lo : (o->r0 - o->lo) + (j - o->r1);
+    return o->halo + e * (size_t)o->hs;
+}
+
+static inline bool own_row(const range_out *o, size_t j)
+{
+    return !o->halo || (j >= o->r0 && j < o->r1);
+}
+
 /* Forces and torques of n pair contacts into f and t: i gets F and j -F; the torque of the
  * tangential force is -arm (n x ft). 2D keeps only its z component. */
-static void apply_pairs2(const gr_batch_buf *bb, size_t n, bool rot, double *const *f,
-                         double *const *t)
+static void apply_pairs2(const gr_batch_buf *bb, size_t n, bool rot, const range_out *o)
 {
-    double *restrict fx = f[0], *restrict fy = f[1], *restrict tz = rot ? t[2] : NULL;
+    double *restrict fx = o->f[0], *restrict fy = o->f[1], *restrict tz = rot ? o->t[2] : NULL;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
         double nx = bb->nrm[0][k], ny = bb->nrm[1][k];
         double ftx = bb->ft[0][k], fty = bb->ft[1][k];
         double Fx = bb->fn[k] * nx + ftx, Fy = bb->fn[k] * ny + fty;
-        fx[i] += Fx;
-        fy[i] += Fy;
-        fx[j] -= Fx;
-        fy[j] -= Fy;
+        double ti = 0, tj = 0;
         if (tz) {
             double c = nx * fty - ny * ftx, mr = bb->mr[2][k];
-            tz[i] += -bb->arm_i[k] * c + mr;
-            tz[j] += -bb->arm_j[k] * c - mr;
+            ti = -bb->arm_i[k] * c + mr;
+            tj = -bb->arm_j[k] * c - mr;
+        }
+        fx[i] += Fx;
+        fy[i] += Fy;
+        if (tz)
+            tz[i] += ti;
+        if (own_row(o, (size_t)j)) {
+            fx[j] -= Fx;
+            fy[j] -= Fy;
+            if (tz)
+                tz[j] += tj;
+        } else {
+            double *h = halo_entry(o, (size_t)j);
+            h[0] -= Fx;
+            h[1] -= Fy;
+            h[2] += tj;
         }
     }
 }
 
-static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, double *const *f,
-                         double *const *t)
+static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, const range_out *o)
 {
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
-        double F[3];
-        for (int a = 0; a < 3; a++) {
+        double F[3], c[3], ti[3] = {0}, tj[3] = {0};
+        for (int a = 0; a < 3; a++)
             F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
-            f[a][i] += F[a];
-            f[a][j] -= F[a];
+        if (rot) {
+            gr_cross(c, (double[3]){bb->nrm[0][k], bb->nrm[1][k], bb->nrm[2][k]},
+                     (double[3]){bb->ft[0][k], bb->ft[1][k], bb->ft[2][k]});
+            for (int a = 0; a < 3; a++) {
+                ti[a] = -bb->arm_i[k] * c[a] + bb->mr[a][k];
+                tj[a] = -bb->arm_j[k] * c[a] - bb->mr[a][k];
+            }
         }
-        if (!rot)
-            continue;
-        double c[3];
-        gr_cross(c, (double[3]){bb->nrm[0][k], bb->nrm[1][k], bb->nrm[2][k]},
-                 (double[3]){bb->ft[0][k], bb->ft[1][k], bb->ft[2][k]});
+        bool own = own_row(o, (size_t)j);
+        double *h = own ? NULL : halo_entry(o, (size_t)j);
         for (int a = 0; a < 3; a++) {
-            t[a][i] += -bb->arm_i[k] * c[a] + bb->mr[a][k];
-            t[a][j] += -bb->arm_j[k] * c[a] - bb->mr[a][k];
+            o->f[a][i] += F[a];
+            if (own)
+                o->f[a][j] -= F[a];
+            else
+                h[a] -= F[a];
+            if (!rot)
+                continue;
+            o->t[a][i] += ti[a];
+            if (own)
+                o->t[a][j] += tj[a];
+            else
+                h[3 + a] += tj[a];
         }
     }
 }
@@ -262,11 +310,6 @@ static void geom3(const gr_sim *sim, gr_batch_buf *bb, size_t n)
     }
 }
 
-typedef struct range_out {
-    double *f[3], *t[3];      /* where this worker accumulates */
-    size_t ncontact;
-} range_out;
-
 /* kept out of line: inlined, it crowded the scan loop's registers */
 __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, size_t n, range_out *o, gr_diag *d)
 {
@@ -280,9 +323,9 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
     if (rc)
         return rc;
     if (sim->dim == 2)
-        apply_pairs2(bb, n, sim->p.rot, o->f, o->t);
+        apply_pairs2(bb, n, sim->p.rot, o);
     else
-        apply_pairs3(bb, n, sim->p.rot, o->f, o->t);
+        apply_pairs3(bb, n, sim->p.rot, o);
     return GR_OK;
 }
 
@@ -339,79 +382,133 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
     return scan_rows(sim, bb, r0, r1, o, d, false);
 }
 
-/* first row of worker w's share, so every worker gets about the same number of pairs */
-static size_t split_row(const gr_neigh *nb, int w, int nw)
+/* ---- the parallel pass ---------------------------------------------------------------
+ * The rows are cut into fixed chunks (by pair count, at each neighbour build). Workers take
+ * chunks as they come free: each starts at the front of its own share and, when that is
+ * done, takes chunks from the back of another's, so a slower core simply does fewer and
+ * every worker's chunks stay contiguous in memory. A chunk adds forces directly only to
+ * the particles of its own rows; its partners outside them go to its halo. The reduction
+ * then adds the halos in chunk order, and the walls' forces after them, so each particle's
+ * sum has the same terms in the same order whichever worker ran which chunk: a fixed thread
+ * count gives bit-identical results run after run, however the work was shared. */
+
+typedef struct gr_chunk {
+    size_t r0, r1;             /* its rows */
+    size_t lo, hi;             /* the particles its pairs touch */
+    size_t h0;                 /* its halo's first entry in the job's halo array */
+} gr_chunk;
+
+typedef struct par_job {
+    gr_sim *sim;
+    int nw;
+    gr_chunk *ch;
+    size_t nch, capch;
+    double *halo;              /* every chunk's halo, hs doubles an entry */
+    size_t halo_cap;
+    int hs;
+    size_t ch_build;           /* the neighbour list (builds) the chunks were cut for */
+    bool ch_ok;
+    /* worker w's share of chunks: [front, back) packed as front << 32 | back */
+    _Atomic uint64_t share[GR_MAX_THREADS];
+    size_t ncontact[GR_MAX_THREADS];
+    gr_diag dg[GR_MAX_THREADS];
+    int rc[GR_MAX_THREADS];
+    double kick_h;             /* the reduction also kicks by this (0: no kick) */
+} par_job;
+
+/* chunk boundaries: about 8 chunks a worker so that a slow core can hand work over, but
+ * at least 2048 pairs each (a chunk's batches should fill), and at least as many rows as
+ * the reach of its pairs so that the halos stay a fraction of the particles */
+static int cut_chunks(gr_sim *sim, par_job *j)
 {
-    size_t target = nb->npairs * (size_t)w / (size_t)nw, lo = 0, hi = nb->nrows;
-    while (lo < hi) {
-        size_t mid = (lo + hi) / 2;
-        if (nb->start[mid] < target)
-            lo = mid + 1;
-        else
-            hi = mid;
+    const gr_neigh *nb = &sim->nb;
+    size_t reach = 1;
+    for (size_t i = 0; i < nb->nrows; i++)
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
+            size_t q = (size_t)nb->j[k], dq = q > i ? q - i : i - q;
+            reach = dq > reach ? dq : reach;
+        }
+    size_t want = 8 * (size_t)j->nw, by_pairs = nb->npairs / 2048 + 1;
+    size_t by_reach = nb->nrows / (2 * reach) + 1;
+    size_t c = want < by_pairs ? want : by_pairs;
+    c = c < by_reach ? c : by_reach;
+    c = c < (size_t)j->nw ? (size_t)j->nw : c;   /* every worker owns a share */
+    if (c > j->capch) {
+        gr_chunk *nc = realloc(j->ch, c * sizeof *nc);
+        if (!nc)
+            return GR_ERR_NOMEM;
+        j->ch = nc;
+        j->capch = c;
     }
-    return lo;
+    size_t total = 0;
+    for (size_t q = 0; q < c; q++) {
+        gr_chunk *k = &j->ch[q];
+        k->r0 = q ? j->ch[q - 1].r1 : 0;
+        size_t target = nb->npairs * (q + 1) / c, lo = k->r0, hi = nb->nrows;
+        while (lo < hi) {   /* first row whose pairs start at or after the target */
+            size_t mid = (lo + hi) / 2;
+            if (nb->start[mid] < target)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        k->r1 = q + 1 == c ? nb->nrows : lo;
+        k->lo = k->r0;
+        k->hi = k->r1;
+        for (size_t kk = nb->start[k->r0]; kk < nb->start[k->r1]; kk++) {
+            size_t p = (size_t)nb->j[kk];
+            k->lo = p < k->lo ? p : k->lo;
+            k->hi = p + 1 > k->hi ? p + 1 : k->hi;
+        }
+        k->h0 = total;
+        total += (k->r0 - k->lo) + (k->hi - k->r1);
+    }
+    j->hs = sim->dim == 2 ? 3 : 6;
+    if (total * (size_t)j->hs > j->halo_cap) {
+        size_t cap = total * (size_t)j->hs + total * (size_t)j->hs / 4 + 64;
+        double *h = realloc(j->halo, cap * sizeof *h);
+        if (!h)
+            return GR_ERR_NOMEM;
+        j->halo = h;
+        j->halo_cap = cap;
+    }
+    j->nch = c;
+    j->ch_build = nb->builds;
+    j->ch_ok = true;
+    return GR_OK;
+}
+
+static size_t halo_len(const gr_chunk *k) { return (k->r0 - k->lo) + (k->hi - k->r1); }
+
+/* take a chunk: from the front of the worker's own share, else from the back of another's */
+static bool take_chunk(par_job *j, int w, size_t *out)
+{
+    for (int s = 0; s < j->nw; s++) {
+        int q = (w + s) % j->nw;
+        uint64_t v = atomic_load_explicit(&j->share[q], memory_order_relaxed);
+        for (;;) {
+            uint64_t front = v >> 32, back = v & 0xffffffffu;
+            if (front >= back)
+                break;
+            uint64_t nv = s == 0 ? (front + 1) << 32 | back : front << 32 | (back - 1);
+            if (atomic_compare_exchange_weak_explicit(&j->share[q], &v, nv,
+                                                      memory_order_acq_rel,
+                                                      memory_order_relaxed)) {
+                *out = s == 0 ? front : back - 1;
+                return true;
+            }
+        }
+    }
+    return false;
 }
 
 static void own_targets(gr_sim *sim, range_out *o)
 {
     gr_particles *p = &sim->p;
+    memset(o, 0, sizeof *o);
     for (int a = 0; a < 3; a++) {
         o->f[a] = a < sim->dim ? p->f[a] : NULL;
         o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? p->t[a] : NULL;
-    }
-}
-
-/* Workers after the first accumulate into private arrays, added in worker order, so a
- * fixed thread count gives bit-identical results run after run. */
-typedef struct par_job {
-    gr_sim *sim;
-    int nw;
-    range_out out[GR_MAX_THREADS];
-    gr_diag dg[GR_MAX_THREADS];
-    int rc[GR_MAX_THREADS];
-    /* [span_lo, span_hi): the particles worker w's pairs can touch, for the list numbered
-     * span_build with span_nw workers; the reduction reads only these */
-    size_t span_lo[GR_MAX_THREADS], span_hi[GR_MAX_THREADS];
-    size_t span_build;
-    int span_nw;
-    bool span_ok;
-    double kick_h;             /* the reduction also kicks by this (0: no kick) */
-} par_job;
-
-/* With spatially sorted particles a worker's rows touch a band of indices barely wider
- * than the rows themselves, so the other workers need not add its whole arrays. */
-static void find_spans(gr_sim *sim, par_job *j)
-{
-    const gr_neigh *nb = &sim->nb;
-    for (int w = 0; w < j->nw; w++) {
-        size_t r0 = split_row(nb, w, j->nw), r1 = split_row(nb, w + 1, j->nw);
-        size_t lo = r0, hi = r1;
-        for (size_t k = nb->start[r0]; k < nb->start[r1]; k++) {
-            size_t q = (size_t)nb->j[k];
-            lo = q < lo ? q : lo;
-            hi = q + 1 > hi ? q + 1 : hi;
-        }
-        j->span_lo[w] = lo;
-        j->span_hi[w] = hi;
-    }
-    j->span_build = nb->builds;
-    j->span_nw = j->nw;
-    j->span_ok = true;
-}
-
-static void targets_of(gr_sim *sim, int w, range_out *o)
-{
-    gr_particles *p = &sim->p;
-    memset(o, 0, sizeof *o);
-    if (w == 0) {
-        own_targets(sim, o);
-        return;
-    }
-    /* the private arrays are all zero here: the reduction zeroes what it adds */
-    for (int a = 0; a < 3; a++) {
-        o->f[a] = a < sim->dim ? sim->wf[w][a] : NULL;
-        o->t[a] = p->rot && (sim->dim == 3 || a == 2) ? sim->wt[w][a] : NULL;
     }
 }
 
@@ -419,46 +516,115 @@ static void pair_job(void *arg, int w)
 {
     par_job *j = arg;
     gr_sim *sim = j->sim;
-    targets_of(sim, w, &j->out[w]);
     j->dg[w].status = 0;
     j->dg[w].msg[0] = 0;
-    j->rc[w] = pairs_range(sim, sim->wbb[w], split_row(&sim->nb, w, j->nw),
-                           split_row(&sim->nb, w + 1, j->nw), &j->out[w], &j->dg[w]);
-    /* worker 0 owns the particle arrays, so it adds the walls' forces while the others
-     * finish their pairs: the walls cost no pass of their own */
-    if (w == 0 && !j->rc[0] && sim->nwalls)
-        j->rc[0] = gr_walls_compute(sim, &j->dg[0]);
+    j->rc[w] = GR_OK;
+    j->ncontact[w] = 0;
+    /* worker 0 holds the batch buffer the walls use, so it starts with them */
+    if (w == 0 && sim->nwalls) {   /* into their own arrays: chunks write f meanwhile */
+        sim->nwall_hit = 0;
+        sim->wall_all = false;
+        j->rc[0] = gr_walls_compute_into(sim, sim->wall_f, sim->wall_t, &j->dg[0]);
+    }
+    size_t q;
+    while (!j->rc[w] && take_chunk(j, w, &q)) {
+        const gr_chunk *k = &j->ch[q];
+        range_out o;
+        own_targets(sim, &o);
+        o.halo = j->halo + k->h0 * (size_t)j->hs;
+        o.r0 = k->r0;
+        o.r1 = k->r1;
+        o.lo = k->lo;
+        o.hs = j->hs;
+        memset(o.halo, 0, halo_len(k) * (size_t)j->hs * sizeof(double));
+        j->rc[w] = pairs_range(sim, sim->wbb[w], k->r0, k->r1, &o, &j->dg[w]);
+        j->ncontact[w] += o.ncontact;
+    }
 }
 
-/* each worker adds a slice of particles, the other workers' arrays in fixed order, and
- * zeroes what it added, so the arrays are zero again for the next pass */
+/* halo entries [e0, e0 + n) of a chunk onto particles [p0, p0 + n) */
+static void add_halo(gr_sim *sim, const double *h, size_t p0, size_t n, int hs)
+{
+    gr_particles *p = &sim->p;
+    int nf = sim->dim, t0 = sim->dim == 2 ? 2 : 0;
+    for (size_t e = 0; e < n; e++) {
+        const double *x = h + e * (size_t)hs;
+        for (int a = 0; a < nf; a++)
+            p->f[a][p0 + e] += x[a];
+        if (p->rot)
+            for (int a = t0; a < 3; a++)
+                p->t[a][p0 + e] += x[nf + a - t0];
+    }
+}
+
+static void clip_add(gr_sim *sim, const double *h, size_t a, size_t b, size_t lo, size_t hi,
+                     int hs)
+{
+    size_t a0 = a > lo ? a : lo, a1 = b < hi ? b : hi;
+    if (a0 < a1)
+        add_halo(sim, h + (a0 - a) * (size_t)hs, a0, a1 - a0, hs);
+}
+
+/* the walls' sums of particles [lo, hi) onto their forces, zeroed as they are added (a
+ * particle two walls touched is listed twice: its second addition adds zero) */
+static void add_wall_entry(gr_sim *sim, size_t i)
+{
+    gr_particles *p = &sim->p;
+    for (int a = 0; a < 3; a++) {
+        if (a < sim->dim) {
+            p->f[a][i] += sim->wall_f[a][i];
+            sim->wall_f[a][i] = 0;
+        }
+        if (sim->wall_t[a]) {
+            p->t[a][i] += sim->wall_t[a][i];
+            sim->wall_t[a][i] = 0;
+        }
+    }
+}
+
+static void add_walls(gr_sim *sim, size_t lo, size_t hi)
+{
+    if (sim->wall_all) {
+        for (size_t i = lo; i < hi; i++)
+            add_wall_entry(sim, i);
+        return;
+    }
+    for (size_t k = 0; k < sim->nwall_hit; k++) {
+        size_t i = (size_t)sim->wall_hit[k];
+        if (i >= lo && i < hi)
+            add_wall_entry(sim, i);
+    }
+}
+
+/* each worker finishes a slice of particles: the chunks' halos in chunk order, then the
+ * walls' forces (zeroed as they are added), then the closing half kick */
 static void reduce_job(void *arg, int w)
 {
     par_job *j = arg;
-    size_t n = j->sim->p.n, lo = n * (size_t)w / (size_t)j->nw;
+    gr_sim *sim = j->sim;
+    size_t n = sim->p.n, lo = n * (size_t)w / (size_t)j->nw;
     size_t hi = n * (size_t)(w + 1) / (size_t)j->nw;
-    range_out *o0 = &j->out[0];
-    for (int q = 1; q < j->nw; q++) {
-        size_t a0 = lo > j->span_lo[q] ? lo : j->span_lo[q];
-        size_t a1 = hi < j->span_hi[q] ? hi : j->span_hi[q];
-        for (int a = 0; a < 3; a++) {
-            double *restrict f = o0->f[a], *restrict t = o0->t[a];
-            double *restrict fq = j->out[q].f[a], *restrict tq = j->out[q].t[a];
-            for (size_t i = a0; f && i < a1; i++) {
-                f[i] += fq[i];
-                fq[i] = 0;
-            }
-            for (size_t i = a0; t && i < a1; i++) {
-                t[i] += tq[i];
-                tq[i] = 0;
-            }
-        }
+    for (size_t q = 0; q < j->nch; q++) {
+        const gr_chunk *k = &j->ch[q];
+        const double *h = j->halo + k->h0 * (size_t)j->hs;
+        clip_add(sim, h, k->lo, k->r0, lo, hi, j->hs);
+        clip_add(sim, h + (k->r0 - k->lo) * (size_t)j->hs, k->r1, k->hi, lo, hi, j->hs);
     }
+    if (sim->nwalls)
+        add_walls(sim, lo, hi);
     if (j->kick_h != 0)   /* the slice's forces are complete: the closing half kick */
-        gr_kick_slice(&j->sim->p, j->sim->dim, j->kick_h, lo, hi);
+        gr_kick_slice(&sim->p, sim->dim, j->kick_h, lo, hi);
 }
 
 size_t gr_pair_job_size(void) { return sizeof(par_job); }
+
+void gr_pair_job_free(struct par_job *j)
+{
+    if (!j)
+        return;
+    free(j->ch);
+    free(j->halo);
+}
 
 static int pairs_parallel(gr_sim *sim, double kick_h, gr_diag *d)
 {
@@ -466,26 +632,31 @@ static int pairs_parallel(gr_sim *sim, double kick_h, gr_diag *d)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
     par_job *j = sim->job;
     j->sim = sim;
-    j->nw = sim->nthreads;
     j->kick_h = kick_h;
-    if (!j->span_ok || j->span_build != sim->nb.builds || j->span_nw != j->nw ||
-        sim->wdirty)
-        find_spans(sim, j);
-    if (sim->wdirty) {   /* a failed pass left sums behind: start from zero */
-        for (int w = 1; w < j->nw; w++)
-            for (int a = 0; a < 3; a++) {
-                if (sim->wf[w][a])
-                    memset(sim->wf[w][a], 0, sim->wcap * sizeof(double));
-                if (sim->wt[w][a])
-                    memset(sim->wt[w][a], 0, sim->wcap * sizeof(double));
-            }
+    if (!j->ch_ok || j->ch_build != sim->nb.builds || j->nw != sim->nthreads || sim->wdirty) {
+        j->nw = sim->nthreads;
+        if (cut_chunks(sim, j))
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
+    }
+    if (sim->wdirty) {   /* a failed pass left wall sums behind: start from zero */
+        for (int a = 0; a < 3; a++) {
+            if (sim->wall_f[a])
+                memset(sim->wall_f[a], 0, sim->wcap * sizeof(double));
+            if (sim->wall_t[a])
+                memset(sim->wall_t[a], 0, sim->wcap * sizeof(double));
+        }
         sim->wdirty = false;
+    }
+    for (int w = 0; w < j->nw; w++) {
+        uint64_t front = j->nch * (size_t)w / (size_t)j->nw;
+        uint64_t back = j->nch * (size_t)(w + 1) / (size_t)j->nw;
+        atomic_store_explicit(&j->share[w], front << 32 | back, memory_order_relaxed);
     }
     gr_pool_run(sim->pool, pair_job, j);
     sim->ncontacts = 0;
     int rc = GR_OK;
     for (int w = 0; w < j->nw; w++) {
-        sim->ncontacts += j->out[w].ncontact;
+        sim->ncontacts += j->ncontact[w];
         if (j->rc[w] && !rc) {
             rc = j->rc[w];
             *d = j->dg[w];
@@ -501,7 +672,7 @@ int gr_contact_forces(gr_sim *sim, double kick_h, gr_diag *d)
 {
     if (sim->pool && sim->nb.npairs > 4096)
         return pairs_parallel(sim, kick_h, d);
-    range_out o = {0};
+    range_out o;
     own_targets(sim, &o);
     int rc = pairs_range(sim, sim->bb, 0, sim->nb.nrows, &o, d);
     sim->ncontacts = o.ncontact;

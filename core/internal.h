@@ -190,9 +190,16 @@ struct gr_sim {
     gr_batch_buf *bb;
     int nthreads;
     gr_batch_buf *wbb[GR_MAX_THREADS];         /* per worker; wbb[0] == bb */
-    double *wf[GR_MAX_THREADS][3], *wt[GR_MAX_THREADS][3];
+    /* the walls' forces and torques during the parallel pass, added by its reduction
+     * (core/contacts.c); wdirty: a failed pass may have left them nonzero */
+    double *wall_f[3], *wall_t[3];
     size_t wcap;
-    bool wdirty;               /* the workers' private sums may be nonzero (core/contacts.c) */
+    bool wdirty;
+    /* the particles they touched, for the reduction; wall_all: the list overflowed, add
+     * every particle */
+    int32_t *wall_hit;
+    size_t nwall_hit, cap_wall_hit;
+    bool wall_all;
     gr_pool *pool;             /* NULL with one thread */
     struct par_job *job;       /* the pool's job record (core/contacts.c) */
     double dt, time, rayleigh;
@@ -253,9 +260,12 @@ int gr_material_index(const gr_sim *sim, const config_setting_t *g, int *out, gr
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
 int gr_walls_create(gr_sim *sim, gr_diag *d);
 int gr_walls_compute(gr_sim *sim, gr_diag *d);
+/* the same, adding the particles' forces and torques to f and t instead of the particle
+ * arrays (the parallel pass keeps them apart until its reduction) */
+int gr_walls_compute_into(gr_sim *sim, double *const f[3], double *const t[3], gr_diag *d);
 /* the particles changed wholesale (removal, a loaded state, a stage's wall overrides):
  * fixed walls find their candidates again before the next contacts, and the workers'
- * index spans and private sums are set up again (core/contacts.c) */
+ * chunks and wall sums are set up again (core/contacts.c) */
 void gr_sim_layout_changed(gr_sim *sim);
 void gr_wall_candidates_free(gr_wall *w);
 void gr_walls_free(gr_sim *sim);
@@ -291,6 +301,7 @@ int gr_fig_stresses(const double *t, int n, const double *const *sn, const doubl
                     int h, gr_diag *d);
 void gr_pool_run(gr_pool *pl, void (*fn)(void *, int), void *arg);
 size_t gr_pair_job_size(void);
+void gr_pair_job_free(struct par_job *j);
 int gr_threads_default(int requested);
 int gr_workers_init(gr_sim *sim);
 int gr_workers_reserve(gr_sim *sim, size_t n);

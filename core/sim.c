@@ -434,8 +434,8 @@ static void progress(gr_sim *sim, double *last, long *last_step, bool final)
     double left = (st->duration - (sim->time - sim->stage_t0)) / sim->dt;
     double eta = rate > 0 ? left / rate : 0;
     fprintf(sim->log, "%sstage %s  t = %.4f s  step %ld  %.3g steps/s  %.3g particle-steps/s"
-            "  ETA %02d:%02d:%02d%s", sim->opt.progress == 2 ? "\r" : "", st->name,
-            sim->time, sim->step, rate, rate * (double)sim->p.n, (int)(eta / 3600),
+            "  %zu contacts  ETA %02d:%02d:%02d%s", sim->opt.progress == 2 ? "\r" : "", st->name,
+            sim->time, sim->step, rate, rate * (double)sim->p.n, sim->ncontacts, (int)(eta / 3600),
             (int)fmod(eta / 60, 60), (int)fmod(eta, 60), sim->opt.progress == 2 && !final
             ? "   " : "\n");
     fflush(sim->log);

@@ -1,9 +1,8 @@
 /* Worker threads for the per-step passes: a small pthread pool whose workers spin briefly
  * and then sleep on a condition variable between jobs. (OpenMP's unbounded spinning
  * barriers were measured 10x slower than one thread when other processes share the
- * cores.) Each worker has its own batch buffer
- * and, after the first, private force and torque arrays that are added in worker order, so
- * a fixed thread count gives bit-identical results. */
+ * cores.) Each worker has its own batch buffer; how the pair pass shares its work and stays
+ * bit-identical for a fixed thread count is in core/contacts.c. */
 #include "internal.h"
 
 #include <pthread.h>
@@ -186,23 +185,22 @@ int gr_workers_init(gr_sim *sim)
 
 int gr_workers_reserve(gr_sim *sim, size_t n)
 {
-    if (n <= sim->wcap)
+    if (n <= sim->wcap || !sim->nwalls)
         return GR_OK;
     size_t cap = n + n / 4 + 64;
-    /* only the axes the pair pass writes: force in the plane, torque about z in 2D */
-    for (int w = 1; w < sim->nthreads; w++)
-        for (int a = 0; a < 3; a++) {
-            bool need_f = a < sim->dim;
-            bool need_t = sim->p.rot && (sim->dim == 3 || a == 2);
-            double *f = need_f ? realloc(sim->wf[w][a], cap * sizeof(double)) : NULL;
-            if (f)
-                sim->wf[w][a] = f;
-            double *t = need_t ? realloc(sim->wt[w][a], cap * sizeof(double)) : NULL;
-            if (t)
-                sim->wt[w][a] = t;
-            if ((need_f && !f) || (need_t && !t))
-                return GR_ERR_NOMEM;
-        }
+    /* force in the plane, torque about z in 2D: the axes the walls write */
+    for (int a = 0; a < 3; a++) {
+        bool need_f = a < sim->dim;
+        bool need_t = sim->p.rot && (sim->dim == 3 || a == 2);
+        double *f = need_f ? realloc(sim->wall_f[a], cap * sizeof(double)) : NULL;
+        if (f)
+            sim->wall_f[a] = f;
+        double *t = need_t ? realloc(sim->wall_t[a], cap * sizeof(double)) : NULL;
+        if (t)
+            sim->wall_t[a] = t;
+        if ((need_f && !f) || (need_t && !t))
+            return GR_ERR_NOMEM;
+    }
     sim->wcap = cap;
     sim->wdirty = true;   /* the grown tails are not zero */
     return GR_OK;
@@ -212,6 +210,7 @@ void gr_workers_free(gr_sim *sim)
 {
     pool_destroy(sim->pool);
     sim->pool = NULL;
+    gr_pair_job_free(sim->job);
     free(sim->job);
     sim->job = NULL;
     for (int w = 1; w < GR_MAX_THREADS; w++) {
@@ -219,10 +218,14 @@ void gr_workers_free(gr_sim *sim)
             free(sim->wbb[w]->hist);
             free(sim->wbb[w]);
         }
-        for (int a = 0; a < 3; a++) {
-            free(sim->wf[w][a]);
-            free(sim->wt[w][a]);
-        }
     }
+    for (int a = 0; a < 3; a++) {
+        free(sim->wall_f[a]);
+        free(sim->wall_t[a]);
+        sim->wall_f[a] = sim->wall_t[a] = NULL;
+    }
+    free(sim->wall_hit);
+    sim->wall_hit = NULL;
+    sim->nwall_hit = sim->cap_wall_hit = 0;
     memset(sim->wbb, 0, sizeof sim->wbb);
 }

@@ -23,6 +23,7 @@ typedef struct emit_ctx {
     size_t *bidx;          /* batch entry -> index in the new list */
     gr_diag *d;
     int rc;
+    double *const *f, *const *t;   /* where the particles' forces and torques go */
 } emit_ctx;
 
 static unsigned char *old_history(const gr_wall *w, uint64_t key, size_t S)
@@ -38,6 +39,21 @@ static unsigned char *old_history(const gr_wall *w, uint64_t key, size_t S)
     return lo < w->nkeys && w->keys[lo] == key ? w->hist + lo * S : NULL;
 }
 
+static void note_hit(gr_sim *sim, int32_t i)
+{
+    if (sim->nwall_hit == sim->cap_wall_hit) {
+        size_t cap = sim->cap_wall_hit ? 2 * sim->cap_wall_hit : 1024;
+        int32_t *h = realloc(sim->wall_hit, cap * sizeof *h);
+        if (!h) {
+            sim->wall_all = true;   /* the reduction then adds every particle's entry */
+            return;
+        }
+        sim->wall_hit = h;
+        sim->cap_wall_hit = cap;
+    }
+    sim->wall_hit[sim->nwall_hit++] = i;
+}
+
 /* forces on the particle, and the wall's totals: f.n and f.t of the force ON the wall */
 static void apply_walls(emit_ctx *c, size_t n)
 {
@@ -49,13 +65,16 @@ static void apply_walls(emit_ctx *c, size_t n)
     /* the totals feed walls.csv, the figures and gr_sim_wall_stats: skipped in a run whose
      * output asks for neither (core/output.c sets measure_walls) */
     bool measure = sim->measure_walls;
+    bool listed = c->f != p->f;   /* the parallel pass's own arrays: note who was hit */
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k];
         double F[3] = {0};
         for (int a = 0; a < dim; a++) {
             F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
-            p->f[a][i] += F[a];
+            c->f[a][i] += F[a];
         }
+        if (listed)
+            note_hit(sim, i);
         if (measure) {
             double ftt = 0;
             for (int a = 0; a < dim; a++) {
@@ -76,13 +95,13 @@ static void apply_walls(emit_ctx *c, size_t n)
         const double nx = bb->nrm[0][k], ny = bb->nrm[1][k];
         const double fx = bb->ft[0][k], fy = bb->ft[1][k];
         if (dim == 2) {
-            p->t[2][i] += -bb->arm_i[k] * (nx * fy - ny * fx) + bb->mr[2][k];
+            c->t[2][i] += -bb->arm_i[k] * (nx * fy - ny * fx) + bb->mr[2][k];
             continue;
         }
         double cr[3];
         gr_cross(cr, (double[3]){nx, ny, bb->nrm[2][k]}, (double[3]){fx, fy, bb->ft[2][k]});
         for (int a = 0; a < 3; a++)
-            p->t[a][i] += -bb->arm_i[k] * cr[a] + bb->mr[a][k];
+            c->t[a][i] += -bb->arm_i[k] * cr[a] + bb->mr[a][k];
     }
 }
 
@@ -354,6 +373,11 @@ static int wall_view(gr_sim *sim, gr_wall *w, gr_particle_view *pv, emit_ctx *c,
 
 int gr_walls_compute(gr_sim *sim, gr_diag *d)
 {
+    return gr_walls_compute_into(sim, sim->p.f, sim->p.t, d);
+}
+
+int gr_walls_compute_into(gr_sim *sim, double *const f[3], double *const t[3], gr_diag *d)
+{
     size_t bidx[GR_BATCH];
     for (int wi = 0; wi < sim->nwalls; wi++) {
         gr_wall *w = &sim->walls[wi];
@@ -362,7 +386,7 @@ int gr_walls_compute(gr_sim *sim, gr_diag *d)
         memset(&w->stats, 0, sizeof w->stats);
         w->stats.name = name;
         w->stats.escaped = w->escaped;
-        emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d};
+        emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d, .f = f, .t = t};
         sim->bb->wall = wi;
         gr_particle_view pv;
         int rc = wall_view(sim, w, &pv, &c, d);

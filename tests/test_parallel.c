@@ -1,6 +1,8 @@
 /* What the fast paths of issue 7 must not change. Two threads give the same result on every
- * run (the private sums are added in worker order over fixed index bands) and agree with one
- * thread to round-off; fixed walls asked only about their candidates (particles within a
+ * run (chunks of rows are taken by whichever worker is free, but each chunk's sums for
+ * particles outside its rows are kept apart and added in chunk order) and agree with one
+ * thread to round-off; so do four threads on this 2-core machine, where workers are
+ * preempted and the chunks each one takes differ from run to run; fixed walls asked only about their candidates (particles within a
  * skin at the last neighbour build) give exactly the result of asking about every particle
  * every step (GRANITE_WALL_FULL_SCAN). The scene: 5400 grains on a lattice with a little
  * room, dropped onto a moving belt between two walls, with friction and rolling resistance,
@@ -26,24 +28,43 @@ static const char *scene =
     "  spacing = 0.0033; radius = [0.0014, 0.0016]; jitter = 0.5; seed = 4; } );\n"
     "time = { step = \"auto\"; };\n";
 
+/* the same in 3D, a smaller box of grains falling onto a belt: the 3D pair pass and its
+ * six-value halo entries (force and torque vectors) */
+static const char *scene3 =
+    "dimension = 3;\ngravity = [0.0, 0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; };\n"
+    "  tangential = { law = \"coulomb\"; mu = 0.5; };\n"
+    "  rolling = { law = \"a\"; mu_r = 0.2; }; };\n"
+    "walls = ( { name = \"floor\"; law = \"belt\"; point = [0.0, 0.0, 0.0]; normal = [0.0, 0.0, 1.0];\n"
+    "            speed = 0.05; },\n"
+    "  { name = \"left\"; law = \"wall\"; point = [-0.03, 0.0, 0.0]; normal = [1.0, 0.0, 0.0]; },\n"
+    "  { name = \"right\"; law = \"wall\"; point = [0.03, 0.0, 0.0]; normal = [-1.0, 0.0, 0.0]; },\n"
+    "  { name = \"front\"; law = \"wall\"; point = [0.0, -0.03, 0.0]; normal = [0.0, 1.0, 0.0]; },\n"
+    "  { name = \"back\"; law = \"wall\"; point = [0.0, 0.03, 0.0]; normal = [0.0, -1.0, 0.0]; } );\n"
+    "particles = ( { generator = \"lattice\"; min = [-0.03, -0.03, 0.0]; max = [0.03, 0.03, 0.04];\n"
+    "  spacing = 0.0033; radius = [0.0014, 0.0016]; jitter = 0.5; seed = 4; } );\n"
+    "time = { step = \"auto\"; };\n";
+
 #define STEPS 5000
 
 typedef struct state {
     size_t n;
+    int dim;
     double *x, *v;
 } state;
 
-static state run_for(int threads, long steps)
+static state run_scene(const char *text, int dim, int threads, long steps)
 {
     t_sim t;
-    t_sim_open_threads(&t, scene, threads);
+    t_sim_open_threads(&t, text, threads);
     t_step(t.sim, steps);
-    state s = {.n = gr_sim_count(t.sim)};
-    s.x = malloc(2 * s.n * sizeof(double));
-    s.v = malloc(2 * s.n * sizeof(double));
+    state s = {.n = gr_sim_count(t.sim), .dim = dim};
+    s.x = malloc((size_t)dim * s.n * sizeof(double));
+    s.v = malloc((size_t)dim * s.n * sizeof(double));
     assert_non_null(s.x);
     assert_non_null(s.v);
-    for (int a = 0; a < 2; a++) {
+    for (int a = 0; a < dim; a++) {
         memcpy(s.x + a * s.n, gr_sim_field(t.sim, GR_FIELD_POSITION, a), s.n * sizeof(double));
         memcpy(s.v + a * s.n, gr_sim_field(t.sim, GR_FIELD_VELOCITY, a), s.n * sizeof(double));
     }
@@ -51,6 +72,11 @@ static state run_for(int threads, long steps)
                   s.n, gr_sim_contact_count(t.sim), steps, gr_sim_time(t.sim));
     t_sim_close(&t);
     return s;
+}
+
+static state run_for(int threads, long steps)
+{
+    return run_scene(scene, 2, threads, steps);
 }
 
 static state run(int threads)
@@ -75,10 +101,11 @@ static double max_diff(const double *a, const double *b, size_t n)
 static void same_bits(const state *a, const state *b, const char *what)
 {
     assert_int_equal(a->n, b->n);
-    if (memcmp(a->x, b->x, 2 * a->n * sizeof(double)) ||
-        memcmp(a->v, b->v, 2 * a->n * sizeof(double)))
+    size_t m = (size_t)a->dim * a->n;
+    if (memcmp(a->x, b->x, m * sizeof(double)) ||
+        memcmp(a->v, b->v, m * sizeof(double)))
         fail_msg("%s: not bit-identical (max |dx| %.3g m, |dv| %.3g m/s)", what,
-                 max_diff(a->x, b->x, 2 * a->n), max_diff(a->v, b->v, 2 * a->n));
+                 max_diff(a->x, b->x, m), max_diff(a->v, b->v, m));
 }
 
 static void two_threads_repeat(void **st)
@@ -86,6 +113,15 @@ static void two_threads_repeat(void **st)
     (void)st;
     state a = run(2), b = run(2);
     same_bits(&a, &b, "two runs with 2 threads");
+    state_free(&a);
+    state_free(&b);
+}
+
+static void four_threads_repeat(void **st)
+{
+    (void)st;
+    state a = run(4), b = run(4);
+    same_bits(&a, &b, "two runs with 4 threads");
     state_free(&a);
     state_free(&b);
 }
@@ -109,6 +145,22 @@ static void one_and_two_threads_agree(void **st)
     state_free(&b);
 }
 
+/* 3D: two threads bit-identical run to run, and against one thread within round-off at a
+ * step before the collisions have amplified it (measured below in the message) */
+static void three_d_threads(void **st)
+{
+    (void)st;
+    state a = run_scene(scene3, 3, 2, 1500), b = run_scene(scene3, 3, 2, 1500);
+    same_bits(&a, &b, "3D, two runs with 2 threads");
+    state c = run_scene(scene3, 3, 1, 1500);
+    double dx = max_diff(a.x, c.x, 3 * a.n);
+    print_message("3D, 1 vs 2 threads: max |dx| %.3g m\n", dx);
+    assert_true(dx < 1e-12);
+    state_free(&a);
+    state_free(&b);
+    state_free(&c);
+}
+
 static void wall_candidates_exact(void **st)
 {
     (void)st;
@@ -125,7 +177,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(two_threads_repeat),
+        cmocka_unit_test(four_threads_repeat),
         cmocka_unit_test(one_and_two_threads_agree),
+        cmocka_unit_test(three_d_threads),
         cmocka_unit_test(wall_candidates_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
