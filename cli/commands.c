@@ -260,9 +260,15 @@ static int run_sim(gr_sim *sim, const run_args *a)
         int rc = cli_fail(&d);
         return rc == EXIT_INTERRUPTED && stop_signal == SIGTERM ? EXIT_TERMINATED : rc;
     }
-    if (!a->quiet)
+    if (!a->quiet) {
         fprintf(stderr, "granite: done: t = %g s, %ld steps, results in %s/\n",
                 gr_sim_time(sim), gr_sim_steps(sim), a->out_dir);
+        double wall, cpu, ps;
+        gr_sim_loop_time(sim, &wall, &cpu, &ps);
+        if (ps > 0 && wall > 0)
+            fprintf(stderr, "granite: stepping took %.3f s (%.3f s CPU): %.3g particle-steps/s, "
+                    "%.1f ns CPU per particle-step\n", wall, cpu, ps / wall, 1e9 * cpu / ps);
+    }
     return EXIT_OK;
 }
 

@@ -248,6 +248,7 @@ struct gr_sim {
     bool guard_have;           /* guard_ke/pe hold the last check's energies */
     double guard_ke, guard_pe, guard_floor;
     long guard_step;           /* the last clean check */
+    double loop_wall, loop_cpu, loop_psteps;   /* gr_sim_loop_time */
 };
 
 int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,

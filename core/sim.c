@@ -417,12 +417,14 @@ static bool stage_done(gr_sim *sim)
     return false;
 }
 
-static double now(void)
+static double clock_s(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
+
+static double now(void) { return clock_s(CLOCK_MONOTONIC); }
 
 static void progress(gr_sim *sim, double *last, long *last_step, bool final)
 {
@@ -475,7 +477,9 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
         long last_step = sim->step;
         if (!rc && !cont)   /* a resumed stage wrote its first instant before it was saved */
             rc = output_now(sim, d);
+        double loop0 = now(), cpu0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
         while (!rc && !stage_done(sim)) {
+            sim->loop_psteps += (double)sim->p.n;
             rc = one_step(sim, d);
             if (!rc && sim->opt.on_step)
                 sim->opt.on_step(sim, sim->opt.user);
@@ -485,6 +489,8 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
                 rc = checkpoint_due(sim, d);
             progress(sim, &last, &last_step, false);
         }
+        sim->loop_wall += now() - loop0;
+        sim->loop_cpu += clock_s(CLOCK_PROCESS_CPUTIME_ID) - cpu0;
         progress(sim, &last, &last_step, true);
         if (!rc && sim->rec && sim->stage == recorded_stage(sim))
             rc = output_now(sim, d);   /* the stage's last instant belongs to its record */
@@ -526,6 +532,13 @@ int gr_sim_dim(const gr_sim *sim) { return sim->dim; }
 double gr_sim_time(const gr_sim *sim) { return sim->time; }
 double gr_sim_dt(const gr_sim *sim) { return sim->dt; }
 long gr_sim_steps(const gr_sim *sim) { return sim->step; }
+
+void gr_sim_loop_time(const gr_sim *sim, double *wall, double *cpu, double *psteps)
+{
+    *wall = sim->loop_wall;
+    *cpu = sim->loop_cpu;
+    *psteps = sim->loop_psteps;
+}
 size_t gr_sim_contact_count(const gr_sim *sim) { return sim->ncontacts; }
 
 double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis)

@@ -3,8 +3,10 @@
  * passes. Expected plugin files, versions, defaults and ranges are read from the registry,
  * not written down here, so the tests follow the plugins. */
 #include "support.h"
+#include "t_scene.h"
 #include "../cli/cli.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -361,6 +363,48 @@ static void check_prints_chain_fields_passes(void **state)
     gr_registry_close(reg);
 }
 
+/* `granite run` ends with the stepping loop's own timing; its particle-steps are the
+ * particles times the steps taken (2 grains here), and --quiet prints none of it */
+static void run_reports_loop_time(void **state)
+{
+    (void)state;
+    char text[2048], args[1024], *out;
+    const char *tl = strstr(base_scene, "time = {");
+    assert_non_null(tl);
+    snprintf(text, sizeof text, "%.*stime = { step = 1.0e-5; duration = 0.001; };\n"
+             "output = { vtk = false; figures = false; };\n", (int)(tl - base_scene), base_scene);
+    const char *cfg = t_write("timed.cfg", text);
+    snprintf(args, sizeof args, "run %s -o %s", cfg, t_tmpdir());
+    assert_int_equal(t_cli(NULL, args, &out), 0);
+    long steps = 0;
+    double wall = 0, cpu = 0, rate = 0, ns = 0;
+    const char *done = strstr(out, "granite: done: t = ");
+    assert_non_null(done);
+    assert_int_equal(sscanf(done, "granite: done: t = %*g s, %ld steps", &steps), 1);
+    const char *line = strstr(out, "granite: stepping took ");
+    if (!line || sscanf(line, "granite: stepping took %lf s (%lf s CPU): %lf particle-steps/s, "
+                        "%lf ns", &wall, &cpu, &rate, &ns) != 4)
+        fail_msg("no stepping time line in:\n%s", out);
+    assert_int_equal(steps, 100);   /* 0.001 s at 1e-5 s */
+    assert_true(rate > 0 && ns > 0);
+    free(out);
+    /* the count behind it, through the API: the particles times the steps */
+    t_sim t;
+    t_sim_open(&t, text, NULL, 0);
+    gr_diag d = {0};
+    if (gr_sim_run(t.sim, &d))
+        fail_msg("run failed: %s", d.msg);
+    double ps = 0;
+    gr_sim_loop_time(t.sim, &wall, &cpu, &ps);
+    assert_true(ps == 2.0 * (double)gr_sim_steps(t.sim));
+    assert_true(wall > 0 && cpu > 0);
+    t_sim_close(&t);
+    snprintf(args, sizeof args, "run %s -o %s --quiet", cfg, t_tmpdir());
+    assert_int_equal(t_cli(NULL, args, &out), 0);
+    assert_lacks(out, "stepping took");
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -373,6 +417,7 @@ int main(void)
         cmocka_unit_test(plugins_kind_filters),
         cmocka_unit_test(plugins_unknown),
         cmocka_unit_test(check_prints_chain_fields_passes),
+        cmocka_unit_test(run_reports_loop_time),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -97,6 +97,10 @@ int gr_sim_dim(const gr_sim *sim);
 double gr_sim_time(const gr_sim *sim);
 double gr_sim_dt(const gr_sim *sim);
 long gr_sim_steps(const gr_sim *sim);
+/* time spent in gr_sim_run's stepping loops so far (outputs and checkpoints written inside
+ * the loop included, set-up excluded): wall and CPU seconds (CPU of all threads), and the
+ * particle-steps taken in them */
+void gr_sim_loop_time(const gr_sim *sim, double *wall, double *cpu, double *psteps);
 /* component axis of a field (NULL when not allocated); OMEGA/TORQUE in 2D: axis 2 only */
 const double *gr_sim_field(const gr_sim *sim, gr_field f, int axis);
 double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
