@@ -413,7 +413,6 @@ typedef struct par_job {
     size_t ncontact[GR_MAX_THREADS];
     gr_diag dg[GR_MAX_THREADS];
     int rc[GR_MAX_THREADS];
-    double kick_h;             /* the reduction also kicks by this (0: no kick) */
 } par_job;
 
 /* chunk boundaries: about 8 chunks a worker so that a slow core can hand work over, but
@@ -596,14 +595,10 @@ static void add_walls(gr_sim *sim, size_t lo, size_t hi)
     }
 }
 
-/* each worker finishes a slice of particles: the chunks' halos in chunk order, then the
- * walls' forces (zeroed as they are added), then the closing half kick */
-static void reduce_job(void *arg, int w)
+/* the parallel pass's reduction for particles [lo, hi): the chunks' halos in chunk order,
+ * then the walls' forces (zeroed as they are added) */
+static void reduce_slice(gr_sim *sim, const par_job *j, size_t lo, size_t hi)
 {
-    par_job *j = arg;
-    gr_sim *sim = j->sim;
-    size_t n = sim->p.n, lo = n * (size_t)w / (size_t)j->nw;
-    size_t hi = n * (size_t)(w + 1) / (size_t)j->nw;
     for (size_t q = 0; q < j->nch; q++) {
         const gr_chunk *k = &j->ch[q];
         const double *h = j->halo + k->h0 * (size_t)j->hs;
@@ -612,8 +607,34 @@ static void reduce_job(void *arg, int w)
     }
     if (sim->nwalls)
         add_walls(sim, lo, hi);
-    if (j->kick_h != 0)   /* the slice's forces are complete: the closing half kick */
-        gr_kick_slice(&sim->p, sim->dim, j->kick_h, lo, hi);
+}
+
+void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi)
+{
+    if (sim->pend_reduce)
+        reduce_slice(sim, sim->job, lo, hi);
+    if (sim->pend_kick)   /* the slice's forces are complete: the closing half kick */
+        gr_kick_slice(&sim->p, sim->dim, sim->pend_h, lo, hi);
+}
+
+/* each worker finishes the slice the step's first pass gives it (core/sim.c slice_of) */
+static void finish_job(void *arg, int w)
+{
+    par_job *j = arg;
+    gr_sim *sim = j->sim;
+    size_t n = sim->p.n;
+    gr_finish_slice(sim, n * (size_t)w / (size_t)j->nw, n * (size_t)(w + 1) / (size_t)j->nw);
+}
+
+void gr_sim_settle(gr_sim *sim)
+{
+    if (!sim->pend_reduce && !sim->pend_kick)
+        return;
+    if (sim->pool && sim->pend_reduce)
+        gr_pool_run(sim->pool, finish_job, sim->job);
+    else
+        gr_finish_slice(sim, 0, sim->p.n);
+    sim->pend_reduce = sim->pend_kick = false;
 }
 
 size_t gr_pair_job_size(void) { return sizeof(par_job); }
@@ -626,13 +647,12 @@ void gr_pair_job_free(struct par_job *j)
     free(j->halo);
 }
 
-static int pairs_parallel(gr_sim *sim, double kick_h, gr_diag *d)
+static int pairs_parallel(gr_sim *sim, gr_diag *d)
 {
     if (gr_workers_reserve(sim, sim->p.n))
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
     par_job *j = sim->job;
     j->sim = sim;
-    j->kick_h = kick_h;
     if (!j->ch_ok || j->ch_build != sim->nb.builds || j->nw != sim->nthreads || sim->wdirty) {
         j->nw = sim->nthreads;
         if (cut_chunks(sim, j))
@@ -663,22 +683,31 @@ static int pairs_parallel(gr_sim *sim, double kick_h, gr_diag *d)
         }
     }
     sim->wdirty = rc != GR_OK;
-    if (!rc)
-        gr_pool_run(sim->pool, reduce_job, j);
+    sim->pend_reduce = rc == GR_OK;
     return rc;
 }
 
-int gr_contact_forces(gr_sim *sim, double kick_h, gr_diag *d)
+int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
 {
-    if (sim->pool && sim->nb.npairs > 4096)
-        return pairs_parallel(sim, kick_h, d);
-    range_out o;
-    own_targets(sim, &o);
-    int rc = pairs_range(sim, sim->bb, 0, sim->nb.nrows, &o, d);
-    sim->ncontacts = o.ncontact;
-    if (!rc && sim->nwalls)
-        rc = gr_walls_compute(sim, d);
-    if (!rc && kick_h != 0)
-        gr_kick_slice(&sim->p, sim->dim, kick_h, 0, sim->p.n);
-    return rc;
+    gr_sim_settle(sim);   /* a caller's pending kick belongs to the forces being replaced */
+    int rc;
+    if (sim->pool && sim->nb.npairs > 4096) {
+        rc = pairs_parallel(sim, d);
+    } else {
+        range_out o;
+        own_targets(sim, &o);
+        rc = pairs_range(sim, sim->bb, 0, sim->nb.nrows, &o, d);
+        sim->ncontacts = o.ncontact;
+        if (!rc && sim->nwalls)
+            rc = gr_walls_compute(sim, d);
+    }
+    if (rc) {
+        sim->pend_reduce = false;
+        return rc;
+    }
+    sim->pend_kick = kick_h != 0;
+    sim->pend_h = kick_h;
+    if (!defer)
+        gr_sim_settle(sim);
+    return GR_OK;
 }

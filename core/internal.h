@@ -249,6 +249,9 @@ struct gr_sim {
     double guard_ke, guard_pe, guard_floor;
     long guard_step;           /* the last clean check */
     double loop_wall, loop_cpu, loop_psteps;   /* gr_sim_loop_time */
+    /* left pending by gr_contact_forces(defer): the parallel reduction, a kick by pend_h */
+    bool pend_reduce, pend_kick;
+    double pend_h;
 };
 
 int gr_check_keys(const gr_sim *sim, const config_setting_t *g, const char *known,
@@ -277,7 +280,13 @@ int gr_generate_particles(gr_sim *sim, gr_diag *d);
 void gr_batch_bind(gr_batch_buf *bb, int dim);
 /* pair and wall forces added to f and t; then, with kick_h != 0, v += kick_h f / m (and the
  * spin) for every particle, in the same pass over the threads */
-int gr_contact_forces(gr_sim *sim, double kick_h, gr_diag *d);
+/* Pair and wall forces for the current positions, then the closing half kick by kick_h (0:
+ * none). With defer, what remains once the pairs are done (the parallel pass's reduction,
+ * the kick) is left pending for the next step's first pass to do slice by slice, while the
+ * slice is in cache; gr_sim_settle() does it for anything else that reads the state. */
+int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d);
+void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi);   /* the pending work of a slice */
+void gr_sim_settle(gr_sim *sim);
 void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
 /* history of the n batch entries between bb->hist and where each lives (bb->home) */

@@ -31,8 +31,9 @@ static void reset_forces(gr_sim *sim, size_t lo, size_t hi)
 
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
 {
+    gr_sim_settle(sim);   /* a pending kick needs the forces about to be replaced */
     reset_forces(sim, 0, sim->p.n);
-    int rc = gr_contact_forces(sim, 0, d);
+    int rc = gr_contact_forces(sim, 0, false, d);
     sim->forces_valid = rc == GR_OK;
     return rc;
 }
@@ -45,6 +46,7 @@ typedef struct step_job {
     gr_sim *sim;
     double h, dt;
     int nw;
+    bool finish;               /* the last step's deferred finish comes first (gr_finish_slice) */
     bool moved[GR_MAX_THREADS];
 } step_job;
 
@@ -93,6 +95,8 @@ static void advance_job(void *arg, int w)
     gr_particles *p = &sim->p;
     size_t lo, hi;
     slice_of(p->n, w, j->nw, &lo, &hi);
+    if (j->finish)
+        gr_finish_slice(sim, lo, hi);
     gr_kick_slice(p, sim->dim, j->h, lo, hi);
     for (int a = 0; a < sim->dim; a++) {
         double *restrict x = p->x[a];
@@ -118,8 +122,9 @@ static void advance_job(void *arg, int w)
 /* returns whether the neighbour list must be rebuilt for the new positions */
 static bool advance(gr_sim *sim, double h, double dt)
 {
-    step_job j = {.h = h, .dt = dt};
+    step_job j = {.h = h, .dt = dt, .finish = sim->pend_reduce || sim->pend_kick};
     run_slices(sim, advance_job, &j);
+    sim->pend_reduce = sim->pend_kick = false;
     sim->forces_valid = false;   /* f and t now hold gravity only */
     bool moved = false;
     for (int w = 0; w < j.nw; w++)
@@ -154,7 +159,9 @@ static int refresh_neighbours(gr_sim *sim, bool moved, gr_diag *d)
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
 }
 
-static int step_body(gr_sim *sim, gr_diag *d)
+/* defer: the step's closing work may wait for the next step's first pass (nothing reads
+ * the particles in between; see must_settle) */
+static int step_body(gr_sim *sim, bool defer, gr_diag *d)
 {
     double dt = sim->dt;
     /* velocity Verlet: half kick, drift, forces at the new positions, half kick (done by
@@ -166,7 +173,8 @@ static int step_body(gr_sim *sim, gr_diag *d)
     if (rc)
         return rc;
     sim->time += dt;
-    rc = gr_contact_forces(sim, verlet ? 0.5 * dt : 0, d);   /* f held gravity: advance() */
+    /* f held gravity: advance(); a guard step checks the finished state */
+    rc = gr_contact_forces(sim, verlet ? 0.5 * dt : 0, defer && !sim->guard_now, d);
     sim->forces_valid = rc == GR_OK;
     if (rc)
         return rc;
@@ -175,10 +183,10 @@ static int step_body(gr_sim *sim, gr_diag *d)
 }
 
 /* a guard step (core/guards.c) checks every batch of its force pass and every particle */
-static int one_step(gr_sim *sim, gr_diag *d)
+static int one_step(gr_sim *sim, bool defer, gr_diag *d)
 {
     sim->guard_now = sim->guard_every > 0 && (sim->step + 1) % sim->guard_every == 0;
-    int rc = step_body(sim, d);
+    int rc = step_body(sim, defer, d);
     sim->guard_now = false;
     return rc;
 }
@@ -417,6 +425,19 @@ static bool stage_done(gr_sim *sim)
     return false;
 }
 
+/* whether anything after the step just taken reads the particles: a caller's hook, an
+ * output instant, a checkpoint (or a signal's), the stage's end test. Then the step's
+ * deferred finish is done at once; otherwise the next step's first pass does it. */
+static bool must_settle(gr_sim *sim)
+{
+    const gr_stage *st = &sim->stages[sim->stage];
+    double t = sim->time - sim->stage_t0, half = 0.5 * sim->dt;
+    return sim->opt.on_step || (sim->opt.stop && *sim->opt.stop) ||
+           sim->time >= sim->next_out - half || sim->time >= sim->next_ckpt - half ||
+           t >= st->duration - half ||
+           (st->until_ke > 0 && t >= st->min_time && (sim->step % 200) == 0);
+}
+
 static double clock_s(clockid_t id)
 {
     struct timespec ts;
@@ -454,8 +475,9 @@ int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
         if (rc)
             return rc;
     }
+    gr_sim_settle(sim);
     for (long k = 0; k < nsteps; k++) {
-        int rc = one_step(sim, d);
+        int rc = one_step(sim, k + 1 < nsteps, d);
         if (rc)
             return rc;
     }
@@ -480,7 +502,9 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
         double loop0 = now(), cpu0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
         while (!rc && !stage_done(sim)) {
             sim->loop_psteps += (double)sim->p.n;
-            rc = one_step(sim, d);
+            rc = one_step(sim, true, d);
+            if (!rc && must_settle(sim))
+                gr_sim_settle(sim);
             if (!rc && sim->opt.on_step)
                 sim->opt.on_step(sim, sim->opt.user);
             if (!rc && sim->time >= sim->next_out - 0.5 * sim->dt)
@@ -489,6 +513,7 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
                 rc = checkpoint_due(sim, d);
             progress(sim, &last, &last_step, false);
         }
+        gr_sim_settle(sim);   /* the loop may have ended on an error after a deferred step */
         sim->loop_wall += now() - loop0;
         sim->loop_cpu += clock_s(CLOCK_PROCESS_CPUTIME_ID) - cpu0;
         progress(sim, &last, &last_step, true);
