@@ -92,6 +92,14 @@ void t_sim_open(t_sim *t, const char *text, const char *const *sets, int nsets)
         fail_msg("scenario failed: %s", d.msg);
 }
 
+void t_sim_run(t_sim *t, const char *text)
+{
+    t_sim_open(t, text, NULL, 0);
+    gr_diag d = {0};
+    if (gr_sim_run(t->sim, &d))
+        fail_msg("run failed: %s", d.msg);
+}
+
 void t_sim_close(t_sim *t)
 {
     gr_sim_destroy(t->sim);

@@ -31,6 +31,8 @@ void t_sim_open(t_sim *t, const char *text, const char *const *sets, int nsets);
 /* like t_sim_open but returns the status and the diagnostic instead of failing */
 int t_sim_try(t_sim *t, const char *text, gr_diag *d);
 void t_sim_close(t_sim *t);
+/* t_sim_open, then gr_sim_run to the end of the scene's stages (fails the test on an error) */
+void t_sim_run(t_sim *t, const char *text);
 
 /* |a - b| <= rel * |b|, with a message naming what */
 void t_close_rel(const char *what, double a, double b, double rel);

@@ -51,10 +51,7 @@ static void old_minor_runs(void **state)
         "time = { step = \"auto\"; };\n"
         "stages = ( { name = \"settle\"; duration = 0.3; } );\n";
     t_sim t;
-    t_sim_open(&t, cfg, NULL, 0);
-    gr_diag d = {0};
-    if (gr_sim_run(t.sim, &d))
-        fail_msg("run failed: %s", d.msg);
+    t_sim_run(&t, cfg);
     double m = 4.0 / 3.0 * M_PI * 2500.0 * 1e-9;
     double delta = 0.001 - gr_sim_field(t.sim, GR_FIELD_POSITION, 1)[0];
     /* 1e-6: after 0.3 s of tsuji damping (e = 0.3, some 300 contact periods) the settling

@@ -390,10 +390,7 @@ static void run_reports_loop_time(void **state)
     free(out);
     /* the count behind it, through the API: the particles times the steps */
     t_sim t;
-    t_sim_open(&t, text, NULL, 0);
-    gr_diag d = {0};
-    if (gr_sim_run(t.sim, &d))
-        fail_msg("run failed: %s", d.msg);
+    t_sim_run(&t, text);
     double ps = 0;
     gr_sim_loop_time(t.sim, &wall, &cpu, &ps);
     assert_true(ps == 2.0 * (double)gr_sim_steps(t.sim));

@@ -11,6 +11,7 @@
 #include "t_scene.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -108,22 +109,26 @@ static void same_bits(const state *a, const state *b, const char *what)
                  max_diff(a->x, b->x, m), max_diff(a->v, b->v, m));
 }
 
+static void repeat_bits(int threads)
+{
+    state a = run(threads), b = run(threads);
+    char what[64];
+    snprintf(what, sizeof what, "two runs with %d threads", threads);
+    same_bits(&a, &b, what);
+    state_free(&a);
+    state_free(&b);
+}
+
 static void two_threads_repeat(void **st)
 {
     (void)st;
-    state a = run(2), b = run(2);
-    same_bits(&a, &b, "two runs with 2 threads");
-    state_free(&a);
-    state_free(&b);
+    repeat_bits(2);
 }
 
 static void four_threads_repeat(void **st)
 {
     (void)st;
-    state a = run(4), b = run(4);
-    same_bits(&a, &b, "two runs with 4 threads");
-    state_free(&a);
-    state_free(&b);
+    repeat_bits(4);
 }
 
 /* The sums differ only in the order of additions, and the grains' collisions amplify that

@@ -284,10 +284,7 @@ static void template_physics(void)
     char *cfg = t_read(GR_SOURCE_DIR "/examples/plugin-template/scenario.cfg");
     assert_non_null(cfg);
     t_sim t;
-    t_sim_open(&t, cfg, NULL, 0);
-    gr_diag d = {0};
-    if (gr_sim_run(t.sim, &d))
-        fail_msg("run failed: %s", d.msg);
+    t_sim_run(&t, cfg);
     const double r = 0.001, rho = 2500.0, g = 9.81, k = 1.0e6, p = 1.5;   /* scenario.cfg */
     double m = 4.0 / 3.0 * M_PI * rho * r * r * r;
     double delta = r - gr_sim_field(t.sim, GR_FIELD_POSITION, 1)[0];
