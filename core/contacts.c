@@ -415,6 +415,8 @@ typedef struct par_job {
     int rc[GR_MAX_THREADS];
 } par_job;
 
+static size_t halo_len(const gr_chunk *k) { return (k->r0 - k->lo) + (k->hi - k->r1); }
+
 /* chunk boundaries: about 8 chunks a worker so that a slow core can hand work over, but
  * at least 2048 pairs each (a chunk's batches should fill), and at least as many rows as
  * the reach of its pairs so that the halos stay a fraction of the particles */
@@ -460,7 +462,7 @@ static int cut_chunks(gr_sim *sim, par_job *j)
             k->hi = p + 1 > k->hi ? p + 1 : k->hi;
         }
         k->h0 = total;
-        total += (k->r0 - k->lo) + (k->hi - k->r1);
+        total += halo_len(k);
     }
     j->hs = sim->dim == 2 ? 3 : 6;
     if (total * (size_t)j->hs > j->halo_cap) {
@@ -476,8 +478,6 @@ static int cut_chunks(gr_sim *sim, par_job *j)
     j->ch_ok = true;
     return GR_OK;
 }
-
-static size_t halo_len(const gr_chunk *k) { return (k->r0 - k->lo) + (k->hi - k->r1); }
 
 /* take a chunk: from the front of the worker's own share, else from the back of another's */
 static bool take_chunk(par_job *j, int w, size_t *out)
@@ -689,8 +689,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
 
 int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
 {
-    gr_sim_settle(sim);   /* a caller's pending kick belongs to the forces being replaced */
-    int rc;
+    int rc;   /* nothing is pending here: advance() or gr_sim_compute_forces() settled it */
     if (sim->pool && sim->nb.npairs > 4096) {
         rc = pairs_parallel(sim, d);
     } else {

@@ -278,8 +278,6 @@ int gr_sim_remove(gr_sim *sim, const unsigned char *kill, gr_diag *d);
 int gr_walls_apply_stage(gr_sim *sim, const config_setting_t *over, gr_diag *d);
 int gr_generate_particles(gr_sim *sim, gr_diag *d);
 void gr_batch_bind(gr_batch_buf *bb, int dim);
-/* pair and wall forces added to f and t; then, with kick_h != 0, v += kick_h f / m (and the
- * spin) for every particle, in the same pass over the threads */
 /* Pair and wall forces for the current positions, then the closing half kick by kick_h (0:
  * none). With defer, what remains once the pairs are done (the parallel pass's reduction,
  * the kick) is left pending for the next step's first pass to do slice by slice, while the

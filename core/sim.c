@@ -273,10 +273,15 @@ static int write_checkpoint(gr_sim *sim, gr_diag *d)
 }
 
 /* periodic checkpoints, and the one a signal asks for before the run stops */
+/* the instants the run loop acts on, shared with must_settle() */
+static bool output_due(const gr_sim *sim) { return sim->time >= sim->next_out - 0.5 * sim->dt; }
+static bool ckpt_due(const gr_sim *sim) { return sim->time >= sim->next_ckpt - 0.5 * sim->dt; }
+static int stop_requested(const gr_sim *sim) { return sim->opt.stop ? (int)*sim->opt.stop : 0; }
+
 static int checkpoint_due(gr_sim *sim, gr_diag *d)
 {
-    int sig = sim->opt.stop ? (int)*sim->opt.stop : 0;
-    if (!sig && !(sim->time >= sim->next_ckpt - 0.5 * sim->dt))
+    int sig = stop_requested(sim);
+    if (!sig && !ckpt_due(sim))
         return GR_OK;
     int rc = write_checkpoint(sim, d);
     schedule_checkpoints(sim);
@@ -414,28 +419,35 @@ static int stage_end(gr_sim *sim, gr_diag *d)
 }
 
 /* a stage ends at its duration, or early once the kinetic energy per particle is small */
+static bool stage_time_up(const gr_sim *sim)
+{
+    const gr_stage *st = &sim->stages[sim->stage];
+    return sim->time - sim->stage_t0 >= st->duration - 0.5 * sim->dt;
+}
+
+/* a stage that ends on kinetic energy tests it every 200 steps after its min_time */
+static bool ke_test_due(const gr_sim *sim)
+{
+    const gr_stage *st = &sim->stages[sim->stage];
+    return st->until_ke > 0 && sim->time - sim->stage_t0 >= st->min_time && sim->step % 200 == 0;
+}
+
 static bool stage_done(gr_sim *sim)
 {
-    gr_stage *st = &sim->stages[sim->stage];
-    double t = sim->time - sim->stage_t0;
-    if (t >= st->duration - 0.5 * sim->dt)
+    if (stage_time_up(sim))
         return true;
-    if (st->until_ke > 0 && t >= st->min_time && sim->step % 200 == 0 && sim->p.n)
-        return gr_sim_kinetic_energy(sim) / (double)sim->p.n < st->until_ke;
+    if (ke_test_due(sim) && sim->p.n)
+        return gr_sim_kinetic_energy(sim) / (double)sim->p.n < sim->stages[sim->stage].until_ke;
     return false;
 }
 
 /* whether anything after the step just taken reads the particles: a caller's hook, an
  * output instant, a checkpoint (or a signal's), the stage's end test. Then the step's
  * deferred finish is done at once; otherwise the next step's first pass does it. */
-static bool must_settle(gr_sim *sim)
+static bool must_settle(const gr_sim *sim)
 {
-    const gr_stage *st = &sim->stages[sim->stage];
-    double t = sim->time - sim->stage_t0, half = 0.5 * sim->dt;
-    return sim->opt.on_step || (sim->opt.stop && *sim->opt.stop) ||
-           sim->time >= sim->next_out - half || sim->time >= sim->next_ckpt - half ||
-           t >= st->duration - half ||
-           (st->until_ke > 0 && t >= st->min_time && (sim->step % 200) == 0);
+    return sim->opt.on_step || stop_requested(sim) || output_due(sim) || ckpt_due(sim) ||
+           stage_time_up(sim) || ke_test_due(sim);
 }
 
 static double clock_s(clockid_t id)
@@ -507,7 +519,7 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
                 gr_sim_settle(sim);
             if (!rc && sim->opt.on_step)
                 sim->opt.on_step(sim, sim->opt.user);
-            if (!rc && sim->time >= sim->next_out - 0.5 * sim->dt)
+            if (!rc && output_due(sim))
                 rc = output_now(sim, d);
             if (!rc)
                 rc = checkpoint_due(sim, d);
