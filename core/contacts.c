@@ -329,9 +329,67 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
     return GR_OK;
 }
 
+/* The arrays a pair reads of its partner j (the scan and the geometry): positions, radius,
+ * velocity, spin, mass, inverse inertia, material. In the sort's cell order a row's
+ * partners lie in its own cell row and the next; the next row's particles are first read
+ * as partners, far enough ahead in memory that the hardware does not fetch them in time
+ * once the scene is larger than the caches. The scan starts them a few dozen pairs early
+ * (docs/performance.md, "Prefetching"). */
+typedef struct partner_lines {
+    const char *base[12];
+    unsigned char size[12];
+    int n;
+} partner_lines;
+
+static void partner_add(partner_lines *pl, const void *a, size_t size)
+{
+    if (a) {
+        pl->base[pl->n] = a;
+        pl->size[pl->n++] = (unsigned char)size;
+    }
+}
+
+static void partner_arrays(const gr_sim *sim, partner_lines *pl)
+{
+    const gr_particles *p = &sim->p;
+    pl->n = 0;
+    for (int a = 0; a < sim->dim; a++) {
+        partner_add(pl, p->x[a], sizeof(double));
+        partner_add(pl, p->v[a], sizeof(double));
+    }
+    if (p->rot)
+        for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
+            partner_add(pl, p->w[a], sizeof(double));
+    partner_add(pl, p->r, sizeof(double));
+    partner_add(pl, p->m, sizeof(double));
+    if (p->rot && (sim->chain.needs & GR_NEED_INERTIA))
+        partner_add(pl, p->inv_i, sizeof(double));
+    partner_add(pl, p->mat, sizeof(int32_t));
+}
+
+/* the bytes a particle has in those arrays */
+static size_t partner_bytes(const gr_sim *sim)
+{
+    partner_lines pl;
+    partner_arrays(sim, &pl);
+    size_t b = 0;
+    for (int q = 0; q < pl.n; q++)
+        b += pl.size[q];
+    return b;
+}
+
+/* How many pairs ahead the scan looks for partners to prefetch (32, 64 and 128 measured
+ * the same at 680k grains), the particles a prefetch covers (a cache line of doubles), and
+ * the size of those arrays above which prefetching pays: below it the data stays in the
+ * caches and the extra instructions cost 1-3 ns per particle-step at 10k-42k grains; it
+ * broke even at 85k grains (7.5 MB) and saved 1.3 ns at 170k and 4-5 ns at 680k. */
+#define GR_PF_AHEAD 32
+#define GR_PF_SPAN 8
+#define GR_PF_MIN_BYTES (8u << 20)
+
 __attribute__((always_inline)) static inline int
 scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_diag *d,
-          const bool d3)
+          const bool d3, const bool pf)
 {
     const gr_particles *p = &sim->p;
     gr_neigh *nb = &sim->nb;
@@ -342,9 +400,19 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
     const size_t *restrict start = nb->start;
     unsigned char *restrict touch = nb->touch, *hist = nb->hist;
     size_t used = 0;
+    partner_lines pl;
+    partner_arrays(sim, &pl);
+    const size_t last = nb->npairs ? nb->npairs - 1 : 0;
+    size_t front = 0;   /* partners below it have been prefetched or read */
     for (size_t i = r0; i < r1; i++) {
         const double xi = x[i], yi = y[i], zi = d3 ? z[i] : 0, ri = r[i];
         for (size_t k = start[i]; k < start[i + 1]; k++) {
+            size_t ahead = pf ? (size_t)nj[k + GR_PF_AHEAD < last ? k + GR_PF_AHEAD : last] : 0;
+            if (pf && ahead >= front) {
+                for (int q = 0; q < pl.n; q++)
+                    __builtin_prefetch(pl.base[q] + ahead * pl.size[q]);
+                front = ahead + GR_PF_SPAN;
+            }
             int32_t j = nj[k];
             double dx = xi - x[j], dy = yi - y[j], dz = d3 ? zi - z[j] : 0;
             double rs = ri + r[j];
@@ -354,6 +422,10 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
             if (touch[k] > in && S)
                 memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
             touch[k] = in;
+            /* the history is read after the batch's geometry: start its line on the way
+             * now (a scene out of the caches waited for it in the gather) */
+            if (pf && S)
+                __builtin_prefetch(hist + k * S, 1);
             bb->i[used] = (int32_t)i;
             bb->j[used] = j;
             bb->home[used] = hist + k * S;
@@ -377,9 +449,12 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
                        gr_diag *d)
 {
     bb->wall = -1;
+    bool pf = sim->p.n * partner_bytes(sim) > GR_PF_MIN_BYTES;
     if (sim->dim == 3)
-        return scan_rows(sim, bb, r0, r1, o, d, true);
-    return scan_rows(sim, bb, r0, r1, o, d, false);
+        return pf ? scan_rows(sim, bb, r0, r1, o, d, true, true)
+                  : scan_rows(sim, bb, r0, r1, o, d, true, false);
+    return pf ? scan_rows(sim, bb, r0, r1, o, d, false, true)
+              : scan_rows(sim, bb, r0, r1, o, d, false, false);
 }
 
 /* ---- the parallel pass ---------------------------------------------------------------
@@ -609,10 +684,15 @@ static void reduce_slice(gr_sim *sim, const par_job *j, size_t lo, size_t hi)
         add_walls(sim, lo, hi);
 }
 
-void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi)
+void gr_reduce_slice(gr_sim *sim, size_t lo, size_t hi)
 {
     if (sim->pend_reduce)
         reduce_slice(sim, sim->job, lo, hi);
+}
+
+void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi)
+{
+    gr_reduce_slice(sim, lo, hi);
     if (sim->pend_kick)   /* the slice's forces are complete: the closing half kick */
         gr_kick_slice(&sim->p, sim->dim, sim->pend_h, lo, hi);
 }

@@ -284,6 +284,7 @@ void gr_batch_bind(gr_batch_buf *bb, int dim);
  * slice is in cache; gr_sim_settle() does it for anything else that reads the state. */
 int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d);
 void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi);   /* the pending work of a slice */
+void gr_reduce_slice(gr_sim *sim, size_t lo, size_t hi);   /* its pending reduction alone */
 void gr_sim_settle(gr_sim *sim);
 void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);

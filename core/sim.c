@@ -84,10 +84,69 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
     }
 }
 
-/* The kick that starts a step (half of it for velocity Verlet, all of it for symplectic
- * Euler), the drift, and the force arrays set to gravity alone for the force pass that
- * follows: the old forces have no reader left once the kick has used them. Also notes
- * whether some particle moved more than half the skin since the last neighbour build. */
+/* The first pass over particles [lo, hi) in one walk: the closing half kick left by the
+ * last step (when 'closing'), the kick that starts this step (half of it for velocity
+ * Verlet, all of it for symplectic Euler), the drift, the forces set to gravity alone for
+ * the force pass that follows (the old ones have no reader left), and the skin test.
+ * Separate loops for each of these read the arrays once a loop: in a scene larger than the
+ * caches that was a walk through memory each (docs/performance.md, "One walk for the first
+ * pass"). Each particle sees the same operations in the same order as there, so the results
+ * are the same bits. 'dim' and 'closing' are literals at the call sites. Returns whether a
+ * particle moved more than half the skin since the last neighbour build. */
+__attribute__((always_inline)) static inline bool
+walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double dt,
+                 const int dim, const bool closing)
+{
+    gr_particles *p = &sim->p;
+    const double lim = 0.25 * sim->nb.skin * sim->nb.skin;
+    const double *restrict im = p->inv_m, *restrict m = p->m;
+    double *restrict v[3], *restrict x[3], *restrict f[3];
+    const double *restrict x0[3];
+    double g[3];
+    for (int a = 0; a < dim; a++) {
+        v[a] = p->v[a];
+        x[a] = p->x[a];
+        f[a] = p->f[a];
+        x0[a] = p->x0[a];
+        g[a] = sim->gravity[a];
+    }
+    bool moved = false;
+    for (size_t i = lo; i < hi; i++) {
+        double d2 = 0;
+        for (int a = 0; a < dim; a++) {
+            double fa = f[a][i], va = v[a][i];
+            if (closing)
+                va += hc * fa * im[i];
+            va += h * fa * im[i];
+            v[a][i] = va;
+            double xa = x[a][i] + dt * va;
+            x[a][i] = xa;
+            f[a][i] = g[a] == 0 ? 0.0 : m[i] * g[a];
+            double dx = xa - x0[a][i];
+            d2 += dx * dx;
+        }
+        moved |= d2 > lim;
+    }
+    return moved;
+}
+
+/* the same for the spin: kicks, and the torque cleared */
+static void walk_spin(gr_particles *p, int dim, double hc, double h, bool closing, size_t lo,
+                      size_t hi)
+{
+    for (int a = dim == 2 ? 2 : 0; a < 3; a++) {
+        double *restrict w = p->w[a], *restrict t = p->t[a];
+        const double *restrict ii = p->inv_i;
+        for (size_t i = lo; i < hi; i++) {
+            double wa = w[i];
+            if (closing)
+                wa += hc * t[i] * ii[i];
+            w[i] = wa + h * t[i] * ii[i];
+            t[i] = 0;
+        }
+    }
+}
+
 static void advance_job(void *arg, int w)
 {
     step_job *j = arg;
@@ -95,27 +154,19 @@ static void advance_job(void *arg, int w)
     gr_particles *p = &sim->p;
     size_t lo, hi;
     slice_of(p->n, w, j->nw, &lo, &hi);
-    if (j->finish)
-        gr_finish_slice(sim, lo, hi);
-    gr_kick_slice(p, sim->dim, j->h, lo, hi);
-    for (int a = 0; a < sim->dim; a++) {
-        double *restrict x = p->x[a];
-        const double *restrict v = p->v[a], dt = j->dt;
-        for (size_t i = lo; i < hi; i++)
-            x[i] += dt * v[i];
-    }
-    reset_forces(sim, lo, hi);
-    const double lim = 0.25 * sim->nb.skin * sim->nb.skin;
-    const double *restrict x = p->x[0], *restrict y = p->x[1];
-    const double *restrict z = sim->dim == 3 ? p->x[2] : p->x[0];
-    const double *restrict x0 = p->x0[0], *restrict y0 = p->x0[1];
-    const double *restrict z0 = sim->dim == 3 ? p->x0[2] : p->x0[0];
-    const double zon = sim->dim == 3;   /* 2D: the z term is multiplied away */
-    bool moved = false;
-    for (size_t i = lo; i < hi; i++) {
-        double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = zon * (z[i] - z0[i]);
-        moved |= dx * dx + dy * dy + dz * dz > lim;
-    }
+    if (j->finish)   /* the last step's reduction (sparse: the halos, the walls) first */
+        gr_reduce_slice(sim, lo, hi);
+    bool closing = j->finish && sim->pend_kick;
+    double hc = sim->pend_h;
+    bool moved;
+    if (sim->dim == 2)
+        moved = closing ? walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true)
+                        : walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false);
+    else
+        moved = closing ? walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true)
+                        : walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false);
+    if (p->rot)
+        walk_spin(p, sim->dim, hc, j->h, closing, lo, hi);
     j->moved[w] = moved;
 }
 
