@@ -268,6 +268,10 @@ static int run_sim(gr_sim *sim, const run_args *a)
         if (ps > 0 && wall > 0)
             fprintf(stderr, "granite: stepping took %.3f s (%.3f s CPU): %.3g particle-steps/s, "
                     "%.1f ns CPU per particle-step\n", wall, cpu, ps / wall, 1e9 * cpu / ps);
+        long builds, checks;
+        gr_sim_neighbour_stats(sim, &builds, &checks);
+        fprintf(stderr, "granite: neighbour list built %ld times; positions compared with it on "
+                "%ld of %ld steps\n", builds, checks, gr_sim_steps(sim));
     }
     return EXIT_OK;
 }

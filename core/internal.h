@@ -225,6 +225,8 @@ struct gr_sim {
     bool any_stage_walls;      /* some stage overrides wall parameters */
     bool forces_valid;         /* f and t belong to the current state */
     double skin;               /* absolute neighbour skin (m) */
+    double drift_bound;        /* no particle moved more since the last build (core/sim.c) */
+    long skin_checks;          /* steps that compared the positions with the reference */
     /* tunnelling: every check_every steps (0 never) particles outside a wall stop the run,
      * or with escape_delete are removed (scenario group boundary = {escape; check_every;}) */
     long check_every;

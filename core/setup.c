@@ -408,6 +408,7 @@ int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, 
     gr_sim *sim = calloc(1, sizeof *sim);
     if (!sim)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    sim->drift_bound = INFINITY;   /* no step has bounded the displacements yet */
     sim->sc = sc;
     sim->reg = reg;
     if (opt)

@@ -3,6 +3,7 @@
  * gravity term without gravity, no wall pass without walls. */
 #include "internal.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,7 +48,7 @@ typedef struct step_job {
     double h, dt;
     int nw;
     bool finish;               /* the last step's deferred finish comes first (gr_finish_slice) */
-    bool moved[GR_MAX_THREADS];
+    double v2max[GR_MAX_THREADS], xmax[GR_MAX_THREADS];   /* each worker's slice */
 } step_job;
 
 static void slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi)
@@ -86,33 +87,30 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
 
 /* The first pass over particles [lo, hi) in one walk: the closing half kick left by the
  * last step (when 'closing'), the kick that starts this step (half of it for velocity
- * Verlet, all of it for symplectic Euler), the drift, the forces set to gravity alone for
- * the force pass that follows (the old ones have no reader left), and the skin test.
- * Separate loops for each of these read the arrays once a loop: in a scene larger than the
- * caches that was a walk through memory each (docs/performance.md, "One walk for the first
- * pass"). Each particle sees the same operations in the same order as there, so the results
- * are the same bits. 'dim' and 'closing' are literals at the call sites. Returns whether a
- * particle moved more than half the skin since the last neighbour build. */
-__attribute__((always_inline)) static inline bool
+ * Verlet, all of it for symplectic Euler), the drift, and the forces set to gravity alone
+ * for the force pass that follows (the old ones have no reader left). Separate loops for
+ * each of these read the arrays once a loop: in a scene larger than the caches that was a
+ * walk through memory each (docs/performance.md, "Large scenes"). Each particle sees the
+ * same operations in the same order as there, so the results are the same bits. 'dim' and
+ * 'closing' are literals at the call sites. Notes the largest speed squared and the largest
+ * coordinate (for the displacement bound, see skin_test) in *v2max and *xmax. */
+__attribute__((always_inline)) static inline void
 walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double dt,
-                 const int dim, const bool closing)
+                 const int dim, const bool closing, double *v2max, double *xmax)
 {
     gr_particles *p = &sim->p;
-    const double lim = 0.25 * sim->nb.skin * sim->nb.skin;
     const double *restrict im = p->inv_m, *restrict m = p->m;
     double *restrict v[3], *restrict x[3], *restrict f[3];
-    const double *restrict x0[3];
     double g[3];
     for (int a = 0; a < dim; a++) {
         v[a] = p->v[a];
         x[a] = p->x[a];
         f[a] = p->f[a];
-        x0[a] = p->x0[a];
         g[a] = sim->gravity[a];
     }
-    bool moved = false;
+    double vm = 0, xm = 0;
     for (size_t i = lo; i < hi; i++) {
-        double d2 = 0;
+        double v2 = 0;
         for (int a = 0; a < dim; a++) {
             double fa = f[a][i], va = v[a][i];
             if (closing)
@@ -122,12 +120,14 @@ walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double 
             double xa = x[a][i] + dt * va;
             x[a][i] = xa;
             f[a][i] = g[a] == 0 ? 0.0 : m[i] * g[a];
-            double dx = xa - x0[a][i];
-            d2 += dx * dx;
+            v2 += va * va;
+            double ax = fabs(xa);
+            xm = ax > xm ? ax : xm;   /* selects, not fmax: these vectorise */
         }
-        moved |= d2 > lim;
+        vm = v2 > vm ? v2 : vm;
     }
-    return moved;
+    *v2max = vm;
+    *xmax = xm;
 }
 
 /* the same for the spin: kicks, and the torque cleared */
@@ -157,17 +157,60 @@ static void advance_job(void *arg, int w)
     if (j->finish)   /* the last step's reduction (sparse: the halos, the walls) first */
         gr_reduce_slice(sim, lo, hi);
     bool closing = j->finish && sim->pend_kick;
-    double hc = sim->pend_h;
-    bool moved;
-    if (sim->dim == 2)
-        moved = closing ? walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true)
-                        : walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false);
-    else
-        moved = closing ? walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true)
-                        : walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false);
+    double hc = sim->pend_h, *v2 = &j->v2max[w], *xm = &j->xmax[w];
+    if (sim->dim == 2) {
+        if (closing)
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true, v2, xm);
+        else
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false, v2, xm);
+    } else {
+        if (closing)
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true, v2, xm);
+        else
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false, v2, xm);
+    }
     if (p->rot)
         walk_spin(p, sim->dim, hc, j->h, closing, lo, hi);
-    j->moved[w] = moved;
+}
+
+/* the largest displacement squared of a particle since the last neighbour build */
+static double max_displacement2(const gr_sim *sim)
+{
+    const gr_particles *p = &sim->p;
+    double m = 0;
+    for (size_t i = 0; i < p->n; i++) {
+        double d2 = 0;
+        for (int a = 0; a < sim->dim; a++) {
+            double dx = p->x[a][i] - p->x0[a][i];
+            d2 += dx * dx;
+        }
+        m = fmax(m, d2);
+    }
+    return m;
+}
+
+/* Whether some particle moved more than half the skin since the last neighbour build.
+ * Reading every reference position each step to find out was a sixth of the first pass's
+ * memory traffic, so the step keeps an upper bound on every particle's displacement
+ * instead: it grows by the step's largest speed times dt (with room for the drift's
+ * rounding), and only when it passes half the skin are the positions compared, which
+ * either rebuilds the list or brings the bound down to the largest displacement found.
+ * The list is rebuilt at the same step as by comparing every step. A bound of INFINITY
+ * (set whenever positions may have changed outside the step: gr_sim_step and stage
+ * entry, a caller's hook, a resume) asks for the comparison at once. */
+static bool skin_test(gr_sim *sim, double v2max, double xmax, double dt)
+{
+    const double half = 0.5 * sim->nb.skin;
+    double grow = fabs(dt) * sqrt(v2max) * (1 + 1e-12) + 8 * DBL_EPSILON * xmax;
+    sim->drift_bound += grow;
+    if (sim->drift_bound < half * (1 - 1e-9))
+        return false;
+    double d2 = max_displacement2(sim);
+    sim->skin_checks++;
+    if (d2 > half * half)
+        return true;
+    sim->drift_bound = sqrt(d2) * (1 + 1e-12);
+    return false;
 }
 
 /* returns whether the neighbour list must be rebuilt for the new positions */
@@ -177,10 +220,12 @@ static bool advance(gr_sim *sim, double h, double dt)
     run_slices(sim, advance_job, &j);
     sim->pend_reduce = sim->pend_kick = false;
     sim->forces_valid = false;   /* f and t now hold gravity only */
-    bool moved = false;
-    for (int w = 0; w < j.nw; w++)
-        moved |= j.moved[w];
-    return moved;
+    double v2 = 0, xm = 0;
+    for (int w = 0; w < j.nw; w++) {
+        v2 = fmax(v2, j.v2max[w]);
+        xm = fmax(xm, j.xmax[w]);
+    }
+    return skin_test(sim, v2, xm, dt);
 }
 
 /* Every check_every steps, before the list is refreshed and the forces see them, tunnelled
@@ -207,7 +252,9 @@ static int refresh_neighbours(gr_sim *sim, bool moved, gr_diag *d)
     if (sim->p.n >= GR_SORT_MIN && sim->nb.builds % GR_SORT_EVERY == 0 &&
         (rc = gr_neigh_sort(&sim->nb, &sim->p, sim->chain.state_size, d)))
         return rc;
-    return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
+    rc = gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);
+    sim->drift_bound = rc ? INFINITY : 0;   /* the reference positions are now these */
+    return rc;
 }
 
 /* defer: the step's closing work may wait for the next step's first pass (nothing reads
@@ -539,6 +586,7 @@ int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
             return rc;
     }
     gr_sim_settle(sim);
+    sim->drift_bound = INFINITY;   /* the caller may have moved particles since */
     for (long k = 0; k < nsteps; k++) {
         int rc = one_step(sim, k + 1 < nsteps, d);
         if (rc)
@@ -558,6 +606,7 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
         sim->resumed = false;
         if ((rc = cont ? stage_continue(sim, d) : stage_begin(sim, d)))
             break;
+        sim->drift_bound = INFINITY;   /* loaded, generated or resumed: compare at once */
         double last = now();
         long last_step = sim->step;
         if (!rc && !cont)   /* a resumed stage wrote its first instant before it was saved */
@@ -568,8 +617,10 @@ int gr_sim_run(gr_sim *sim, gr_diag *d)
             rc = one_step(sim, true, d);
             if (!rc && must_settle(sim))
                 gr_sim_settle(sim);
-            if (!rc && sim->opt.on_step)
+            if (!rc && sim->opt.on_step) {
                 sim->opt.on_step(sim, sim->opt.user);
+                sim->drift_bound = INFINITY;   /* the hook may have moved particles */
+            }
             if (!rc && output_due(sim))
                 rc = output_now(sim, d);
             if (!rc)
@@ -620,6 +671,12 @@ int gr_sim_dim(const gr_sim *sim) { return sim->dim; }
 double gr_sim_time(const gr_sim *sim) { return sim->time; }
 double gr_sim_dt(const gr_sim *sim) { return sim->dt; }
 long gr_sim_steps(const gr_sim *sim) { return sim->step; }
+
+void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks)
+{
+    *builds = (long)sim->nb.builds;
+    *checks = sim->skin_checks;
+}
 
 void gr_sim_loop_time(const gr_sim *sim, double *wall, double *cpu, double *psteps)
 {

@@ -155,6 +155,65 @@ static void packing_2d_outliers(void **state)
     packing(2, 0.06, 20, 4, 1);
 }
 
+/* The step compares every position with the list's reference only when a bound on the
+ * displacements (the largest speed of each step times dt, summed) says that one might have
+ * moved half the skin. Rebuilding must happen at exactly the steps where comparing every
+ * step would: one call of 400 steps (the bound at work) and 400 calls of one step (each
+ * call starts by comparing) give the same bits and the same number of builds, while the
+ * long call compares on far fewer steps. */
+static void bound_rebuilds_when_comparing_would(void **state)
+{
+    (void)state;
+    rng_state = 5;
+    size_t n = 600;
+    sbuf b = {0};
+    sb_add(&b, "dimension = 2;\n");
+    sb_materials(&b, &jelly, 1);
+    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
+    sb_add(&b, "guards = { check_every = 0; };\n");
+    sb_add(&b, "particles = ( { generator = \"points\"; ");
+    double *x = malloc(2 * n * sizeof *x), *v = malloc(2 * n * sizeof *v), *r = malloc(n * sizeof *r);
+    assert_true(x && v && r);
+    for (size_t i = 0; i < n; i++) {
+        r[i] = uniform(R_MIN, R_MAX);
+        for (int a = 0; a < 2; a++) {
+            x[2 * i + a] = uniform(0.0, 0.04);
+            /* a few fast particles set the bound; the rest are slow */
+            v[2 * i + a] = uniform(-V_MAX, V_MAX) * (i % 50 == 0 ? 1.0 : 0.1);
+        }
+    }
+    sb_list(&b, "x", x, 2 * n);
+    sb_list(&b, "r", r, n);
+    sb_list(&b, "v", v, 2 * n);
+    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    t_sim one, many;
+    t_sim_open_threads(&one, b.s, 1);
+    t_sim_open_threads(&many, b.s, 1);
+    free(b.s);
+    const long steps = 400;
+    t_step(one.sim, steps);
+    for (long k = 0; k < steps; k++)
+        t_step(many.sim, 1);
+    long b1, c1, bm, cm;
+    gr_sim_neighbour_stats(one.sim, &b1, &c1);
+    gr_sim_neighbour_stats(many.sim, &bm, &cm);
+    print_message("one call: %ld builds, %ld comparisons; one step a call: %ld builds, %ld "
+                  "comparisons (%ld steps)\n", b1, c1, bm, cm, steps);
+    assert_int_equal(b1, bm);
+    assert_true(b1 >= 4);          /* 4 mm at 1 m/s: several half skins */
+    assert_true(cm >= steps);      /* every call compared */
+    assert_true(c1 < steps / 4);   /* the bound spared most comparisons */
+    for (int a = 0; a < 2; a++)
+        assert_memory_equal(gr_sim_field(one.sim, GR_FIELD_POSITION, a),
+                            gr_sim_field(many.sim, GR_FIELD_POSITION, a), n * sizeof(double));
+    assert_int_equal(gr_sim_contact_count(one.sim), brute_force_contacts(one.sim));
+    t_sim_close(&one);
+    t_sim_close(&many);
+    free(x);
+    free(v);
+    free(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -162,6 +221,7 @@ int main(void)
         cmocka_unit_test(packing_2d),
         cmocka_unit_test(packing_3d_outliers),
         cmocka_unit_test(packing_2d_outliers),
+        cmocka_unit_test(bound_rebuilds_when_comparing_would),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
