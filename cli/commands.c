@@ -270,8 +270,8 @@ static int run_sim(gr_sim *sim, const run_args *a)
                     "%.1f ns CPU per particle-step\n", wall, cpu, ps / wall, 1e9 * cpu / ps);
         long builds, checks;
         gr_sim_neighbour_stats(sim, &builds, &checks);
-        fprintf(stderr, "granite: neighbour list built %ld times; positions compared with it on "
-                "%ld of %ld steps\n", builds, checks, gr_sim_steps(sim));
+        fprintf(stderr, "granite: neighbour list built %ld times; positions compared with it "
+                "on %ld steps\n", builds, checks);
     }
     return EXIT_OK;
 }

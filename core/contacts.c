@@ -336,8 +336,8 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
  * once the scene is larger than the caches. The scan starts them a few dozen pairs early
  * (docs/performance.md, "Prefetching"). */
 typedef struct partner_lines {
-    const char *base[12];
-    unsigned char size[12];
+    const char *base[16];      /* 3D with spin: 13 */
+    unsigned char size[16];
     int n;
 } partner_lines;
 

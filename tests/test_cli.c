@@ -387,6 +387,13 @@ static void run_reports_loop_time(void **state)
         fail_msg("no stepping time line in:\n%s", out);
     assert_int_equal(steps, 100);   /* 0.001 s at 1e-5 s */
     assert_true(rate > 0 && ns > 0);
+    /* and the neighbour list's work: built at least once, compared on at most every step */
+    long builds = -1, checks = -1;
+    line = strstr(out, "granite: neighbour list built ");
+    if (!line || sscanf(line, "granite: neighbour list built %ld times; positions compared "
+                        "with it on %ld steps", &builds, &checks) != 2)
+        fail_msg("no neighbour list line in:\n%s", out);
+    assert_true(builds >= 1 && checks >= 1 && checks <= steps);
     free(out);
     /* the count behind it, through the API: the particles times the steps */
     t_sim t;

@@ -101,7 +101,8 @@ long gr_sim_steps(const gr_sim *sim);
  * the loop included, set-up excluded): wall and CPU seconds (CPU of all threads), and the
  * particle-steps taken in them */
 void gr_sim_loop_time(const gr_sim *sim, double *wall, double *cpu, double *psteps);
-/* neighbour list work so far: how often the list was built, and on how many steps every
+/* neighbour list work: how often the list was built (since the run began, a resume
+ * included), and on how many steps since this simulation was created or resumed every
  * position was compared with its reference at the last build (on the others a bound on
  * the displacements showed that none could have moved half the skin) */
 void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks);
