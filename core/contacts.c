@@ -334,7 +334,7 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
  * partners lie in its own cell row and the next; the next row's particles are first read
  * as partners, far enough ahead in memory that the hardware does not fetch them in time
  * once the scene is larger than the caches. The scan starts them a few dozen pairs early
- * (docs/performance.md, "Prefetching"). */
+ * (docs/performance.md, "Large scenes"). */
 typedef struct partner_lines {
     const char *base[16];      /* 3D with spin: 13 */
     unsigned char size[16];
