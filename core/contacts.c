@@ -697,13 +697,13 @@ void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi)
         gr_kick_slice(&sim->p, sim->dim, sim->pend_h, lo, hi);
 }
 
-/* each worker finishes the slice the step's first pass gives it (core/sim.c slice_of) */
+/* each worker finishes the slice the step's first pass gives it */
 static void finish_job(void *arg, int w)
 {
     par_job *j = arg;
-    gr_sim *sim = j->sim;
-    size_t n = sim->p.n;
-    gr_finish_slice(sim, n * (size_t)w / (size_t)j->nw, n * (size_t)(w + 1) / (size_t)j->nw);
+    size_t lo, hi;
+    gr_slice_of(j->sim->p.n, w, j->nw, &lo, &hi);
+    gr_finish_slice(j->sim, lo, hi);
 }
 
 void gr_sim_settle(gr_sim *sim)

@@ -47,11 +47,11 @@ typedef struct step_job {
     gr_sim *sim;
     double h, dt;
     int nw;
-    bool finish;               /* the last step's deferred finish comes first (gr_finish_slice) */
+    bool finish;               /* the last step's deferred finish comes first (advance_job) */
     double v2max[GR_MAX_THREADS], xmax[GR_MAX_THREADS];   /* each worker's slice */
 } step_job;
 
-static void slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi)
+void gr_slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi)
 {
     *lo = n * (size_t)w / (size_t)nw;
     *hi = n * (size_t)(w + 1) / (size_t)nw;
@@ -153,7 +153,7 @@ static void advance_job(void *arg, int w)
     gr_sim *sim = j->sim;
     gr_particles *p = &sim->p;
     size_t lo, hi;
-    slice_of(p->n, w, j->nw, &lo, &hi);
+    gr_slice_of(p->n, w, j->nw, &lo, &hi);
     if (j->finish)   /* the last step's reduction (sparse: the halos, the walls) first */
         gr_reduce_slice(sim, lo, hi);
     bool closing = j->finish && sim->pend_kick;
@@ -370,12 +370,12 @@ static int write_checkpoint(gr_sim *sim, gr_diag *d)
     return rc;
 }
 
-/* periodic checkpoints, and the one a signal asks for before the run stops */
 /* the instants the run loop acts on, shared with must_settle() */
 static bool output_due(const gr_sim *sim) { return sim->time >= sim->next_out - 0.5 * sim->dt; }
 static bool ckpt_due(const gr_sim *sim) { return sim->time >= sim->next_ckpt - 0.5 * sim->dt; }
 static int stop_requested(const gr_sim *sim) { return sim->opt.stop ? (int)*sim->opt.stop : 0; }
 
+/* periodic checkpoints, and the one a signal asks for before the run stops */
 static int checkpoint_due(gr_sim *sim, gr_diag *d)
 {
     int sig = stop_requested(sim);
