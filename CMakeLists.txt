@@ -15,8 +15,10 @@ option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no 
 # -fno-math-errno: sqrt becomes one instruction; nothing reads errno after math calls.
 # -fno-trapping-math: nothing reads the floating-point exception flags either, and without
 # it GCC will not turn the contact loops' selects into vector code (docs/performance.md).
+# -fopenmp-simd: the '#pragma omp simd' hints only (no OpenMP runtime, no threads): they
+# let GCC vectorise loops that reduce to a largest value, which it otherwise keeps scalar.
 add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno
-                    -fno-trapping-math)
+                    -fno-trapping-math -fopenmp-simd)
 # GRANITE_NATIVE: code for this machine's CPU (AVX2/AVX-512 where it has them); measured
 # 16 % faster on the peer scene (docs/performance.md), but the binaries may not run on an
 # older CPU, so it is off by default and for packages

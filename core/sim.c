@@ -96,7 +96,8 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
  * coordinate (for the displacement bound, see skin_test) in *v2max and *xmax. */
 __attribute__((always_inline)) static inline void
 walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double dt,
-                 const int dim, const bool closing, double *v2max, double *xmax)
+                 const int dim, const bool closing, const bool grav, double *v2max,
+                 double *xmax)
 {
     gr_particles *p = &sim->p;
     const double *restrict im = p->inv_m, *restrict m = p->m;
@@ -106,9 +107,10 @@ walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double 
         v[a] = p->v[a];
         x[a] = p->x[a];
         f[a] = p->f[a];
-        g[a] = sim->gravity[a];
+        g[a] = sim->gravity[a] == 0 ? 0.0 : sim->gravity[a];   /* -0 as +0: m g is +0 */
     }
     double vm = 0, xm = 0;
+#pragma omp simd reduction(max : vm, xm)
     for (size_t i = lo; i < hi; i++) {
         double v2 = 0;
         for (int a = 0; a < dim; a++) {
@@ -119,7 +121,7 @@ walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double 
             v[a][i] = va;
             double xa = x[a][i] + dt * va;
             x[a][i] = xa;
-            f[a][i] = g[a] == 0 ? 0.0 : m[i] * g[a];
+            f[a][i] = grav ? m[i] * g[a] : 0.0;
             v2 += va * va;
             double ax = fabs(xa);
             xm = ax > xm ? ax : xm;   /* selects, not fmax: these vectorise */
@@ -160,14 +162,14 @@ static void advance_job(void *arg, int w)
     double hc = sim->pend_h, *v2 = &j->v2max[w], *xm = &j->xmax[w];
     if (sim->dim == 2) {
         if (closing)
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true, v2, xm);
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true, true, v2, xm);
         else
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false, v2, xm);
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false, true, v2, xm);
     } else {
         if (closing)
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true, v2, xm);
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true, true, v2, xm);
         else
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false, v2, xm);
+            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false, true, v2, xm);
     }
     if (p->rot)
         walk_spin(p, sim->dim, hc, j->h, closing, lo, hi);
