@@ -91,8 +91,10 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
  * for the force pass that follows (the old ones have no reader left). Separate loops for
  * each of these read the arrays once a loop: in a scene larger than the caches that was a
  * walk through memory each (docs/performance.md, "Large scenes"). Each particle sees the
- * same operations in the same order as there, so the results are the same bits. 'dim' and
- * 'closing' are literals at the call sites. Notes the largest speed squared and the largest
+ * same operations in the same order as there, so the results are the same bits. 'dim',
+ * 'closing' and 'grav' (the scene has gravity: else the forces start at zero and the masses
+ * are not read) are literals at the call sites; the loop vectorises (two particles a step
+ * with SSE2). Notes the largest speed squared and the largest
  * coordinate (for the displacement bound, see skin_test) in *v2max and *xmax. */
 __attribute__((always_inline)) static inline void
 walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double dt,
@@ -160,17 +162,19 @@ static void advance_job(void *arg, int w)
         gr_reduce_slice(sim, lo, hi);
     bool closing = j->finish && sim->pend_kick;
     double hc = sim->pend_h, *v2 = &j->v2max[w], *xm = &j->xmax[w];
-    if (sim->dim == 2) {
-        if (closing)
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, true, true, v2, xm);
-        else
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 2, false, true, v2, xm);
-    } else {
-        if (closing)
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, true, true, v2, xm);
-        else
-            walk_translation(sim, lo, hi, hc, j->h, j->dt, 3, false, true, v2, xm);
+    /* one copy of the walk for each combination, so that none tests them per particle */
+#define WALK(D, C, G) walk_translation(sim, lo, hi, hc, j->h, j->dt, D, C, G, v2, xm)
+    switch ((sim->dim == 3) << 2 | closing << 1 | sim->has_gravity) {
+    case 0: WALK(2, false, false); break;
+    case 1: WALK(2, false, true); break;
+    case 2: WALK(2, true, false); break;
+    case 3: WALK(2, true, true); break;
+    case 4: WALK(3, false, false); break;
+    case 5: WALK(3, false, true); break;
+    case 6: WALK(3, true, false); break;
+    default: WALK(3, true, true); break;
     }
+#undef WALK
     if (p->rot)
         walk_spin(p, sim->dim, hc, j->h, closing, lo, hi);
 }
