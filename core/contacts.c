@@ -477,6 +477,7 @@ typedef struct par_job {
     gr_sim *sim;
     int nw;
     gr_chunk *ch;
+    unsigned char *owner;      /* the worker that ran each chunk in the last pass */
     size_t nch, capch;
     double *halo;              /* every chunk's halo, hs doubles an entry */
     size_t halo_cap;
@@ -514,8 +515,15 @@ static int cut_chunks(gr_sim *sim, par_job *j)
         if (!nc)
             return GR_ERR_NOMEM;
         j->ch = nc;
+        unsigned char *no = realloc(j->owner, c);
+        if (!no)
+            return GR_ERR_NOMEM;
+        j->owner = no;
         j->capch = c;
     }
+    for (int w = 0; w < j->nw; w++)   /* each share's own worker until a pass says */
+        for (size_t q = c * (size_t)w / (size_t)j->nw; q < c * (size_t)(w + 1) / (size_t)j->nw; q++)
+            j->owner[q] = (unsigned char)w;
     size_t total = 0;
     for (size_t q = 0; q < c; q++) {
         gr_chunk *k = &j->ch[q];
@@ -603,6 +611,7 @@ static void pair_job(void *arg, int w)
     size_t q;
     while (!j->rc[w] && take_chunk(j, w, &q)) {
         const gr_chunk *k = &j->ch[q];
+        j->owner[q] = (unsigned char)w;
         range_out o;
         own_targets(sim, &o);
         o.halo = j->halo + k->h0 * (size_t)j->hs;
@@ -690,6 +699,33 @@ void gr_reduce_slice(gr_sim *sim, size_t lo, size_t hi)
         reduce_slice(sim, sim->job, lo, hi);
 }
 
+/* The particle ranges worker w of nw walks in a step's first pass: the rows of the chunks
+ * it ran in the last parallel force pass, adjacent ones merged, so that the lines it wrote
+ * there (forces, histories) and read (positions) are in its own cache, and a core that ran
+ * fewer chunks (slower, or busy with the walls) walks fewer particles. Without usable
+ * chunks (one thread, a serial pass, other n), the equal slice. Call with *it = 0 until it
+ * returns false. Any partition of the particles gives the same bits: the pass is per
+ * particle. */
+bool gr_first_pass_range(const gr_sim *sim, int w, int nw, size_t *it, size_t *lo, size_t *hi)
+{
+    const par_job *j = sim->job;
+    if (!j || !j->ch_ok || j->nw != nw || !j->nch || j->ch[j->nch - 1].r1 != sim->p.n) {
+        if (*it)
+            return false;
+        *it = 1;
+        gr_slice_of(sim->p.n, w, nw, lo, hi);
+        return true;
+    }
+    while (*it < j->nch && j->owner[*it] != w)
+        (*it)++;
+    if (*it == j->nch)
+        return false;
+    *lo = j->ch[*it].r0;
+    while (*it < j->nch && j->owner[*it] == w)
+        *hi = j->ch[(*it)++].r1;
+    return true;
+}
+
 void gr_finish_slice(gr_sim *sim, size_t lo, size_t hi)
 {
     gr_reduce_slice(sim, lo, hi);
@@ -724,6 +760,7 @@ void gr_pair_job_free(struct par_job *j)
     if (!j)
         return;
     free(j->ch);
+    free(j->owner);
     free(j->halo);
 }
 

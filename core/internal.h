@@ -291,6 +291,7 @@ void gr_sim_settle(gr_sim *sim);
 void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi);
 /* worker w's slice [lo, hi) of n particles among nw, for the per-particle passes */
 void gr_slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi);
+bool gr_first_pass_range(const gr_sim *sim, int w, int nw, size_t *it, size_t *lo, size_t *hi);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
 /* history of the n batch entries between bb->hist and where each lives (bb->home) */
 void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S);

@@ -151,19 +151,17 @@ static void walk_spin(gr_particles *p, int dim, double hc, double h, bool closin
     }
 }
 
-static void advance_job(void *arg, int w)
+/* the first pass over particles [lo, hi); raises *v2max and *xmax to the range's largest */
+static void advance_range(gr_sim *sim, const step_job *j, size_t lo, size_t hi, double *v2max,
+                          double *xmax)
 {
-    step_job *j = arg;
-    gr_sim *sim = j->sim;
     gr_particles *p = &sim->p;
-    size_t lo, hi;
-    gr_slice_of(p->n, w, j->nw, &lo, &hi);
     if (j->finish)   /* the last step's reduction (sparse: the halos, the walls) first */
         gr_reduce_slice(sim, lo, hi);
     bool closing = j->finish && sim->pend_kick;
-    double hc = sim->pend_h, *v2 = &j->v2max[w], *xm = &j->xmax[w];
+    double hc = sim->pend_h, v2m = 0, xm = 0, *v2 = &v2m, *xmp = &xm;
     /* one copy of the walk for each combination, so that none tests them per particle */
-#define WALK(D, C, G) walk_translation(sim, lo, hi, hc, j->h, j->dt, D, C, G, v2, xm)
+#define WALK(D, C, G) walk_translation(sim, lo, hi, hc, j->h, j->dt, D, C, G, v2, xmp)
     switch ((sim->dim == 3) << 2 | closing << 1 | sim->has_gravity) {
     case 0: WALK(2, false, false); break;
     case 1: WALK(2, false, true); break;
@@ -177,6 +175,19 @@ static void advance_job(void *arg, int w)
 #undef WALK
     if (p->rot)
         walk_spin(p, sim->dim, hc, j->h, closing, lo, hi);
+    *v2max = fmax(*v2max, v2m);
+    *xmax = fmax(*xmax, xm);
+}
+
+/* each worker walks the particles whose pairs it ran in the last force pass
+ * (gr_first_pass_range) */
+static void advance_job(void *arg, int w)
+{
+    step_job *j = arg;
+    size_t it = 0, lo, hi;
+    j->v2max[w] = j->xmax[w] = 0;
+    while (gr_first_pass_range(j->sim, w, j->nw, &it, &lo, &hi))
+        advance_range(j->sim, j, lo, hi, &j->v2max[w], &j->xmax[w]);
 }
 
 /* the largest displacement squared of a particle since the last neighbour build */
