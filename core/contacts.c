@@ -594,24 +594,28 @@ static void own_targets(gr_sim *sim, range_out *o)
     }
 }
 
+/* Per-chunk results are kept in locals and written to the job once at the end: the job's
+ * small per-worker arrays share cache lines, and the two cores here are ~220 ns apart
+ * (a line moved per chunk and worker was a measurable share of a 10k-grain step). */
 static void pair_job(void *arg, int w)
 {
     par_job *j = arg;
     gr_sim *sim = j->sim;
     j->dg[w].status = 0;
     j->dg[w].msg[0] = 0;
-    j->rc[w] = GR_OK;
-    j->ncontact[w] = 0;
+    int rc = GR_OK;
+    size_t ncontact = 0, ntook = 0, took[8 * GR_MAX_THREADS];
     /* worker 0 holds the batch buffer the walls use, so it starts with them */
     if (w == 0 && sim->nwalls) {   /* into their own arrays: chunks write f meanwhile */
         sim->nwall_hit = 0;
         sim->wall_all = false;
-        j->rc[0] = gr_walls_compute_into(sim, sim->wall_f, sim->wall_t, &j->dg[0]);
+        rc = gr_walls_compute_into(sim, sim->wall_f, sim->wall_t, &j->dg[0]);
     }
     size_t q;
-    while (!j->rc[w] && take_chunk(j, w, &q)) {
+    while (!rc && take_chunk(j, w, &q)) {
         const gr_chunk *k = &j->ch[q];
-        j->owner[q] = (unsigned char)w;
+        if (ntook < sizeof took / sizeof took[0])
+            took[ntook++] = q;
         range_out o;
         own_targets(sim, &o);
         o.halo = j->halo + k->h0 * (size_t)j->hs;
@@ -620,9 +624,13 @@ static void pair_job(void *arg, int w)
         o.lo = k->lo;
         o.hs = j->hs;
         memset(o.halo, 0, halo_len(k) * (size_t)j->hs * sizeof(double));
-        j->rc[w] = pairs_range(sim, sim->wbb[w], k->r0, k->r1, &o, &j->dg[w]);
-        j->ncontact[w] += o.ncontact;
+        rc = pairs_range(sim, sim->wbb[w], k->r0, k->r1, &o, &j->dg[w]);
+        ncontact += o.ncontact;
     }
+    for (size_t t = 0; t < ntook; t++)
+        j->owner[took[t]] = (unsigned char)w;
+    j->rc[w] = rc;
+    j->ncontact[w] = ncontact;
 }
 
 /* halo entries [e0, e0 + n) of a chunk onto particles [p0, p0 + n) */
