@@ -80,4 +80,31 @@ for r in $(seq 1 "$runs"); do
     done
 done
 echo "scaling/run.sh: load after: $(uptime | sed 's/.*load average/load average/')"
+
+# The cores of a shared VM need not be alike (docs/performance.md, "Two threads"): one
+# thread pinned to each core in turn on the smallest size, so that the two-thread speedup
+# can be read against what each core does alone at the time of the run.
+if command -v taskset > /dev/null && [ "${CORE_PROBE:-1}" = 1 ]; then
+    first=${sizes%% *}
+    dir=$work/n_$first
+    N=$(. "$dir/packing.env"; echo "$N")
+    XLO=$(. "$dir/packing.env"; echo "$XLO")
+    XHI=$(. "$dir/packing.env"; echo "$XHI")
+    dur=$(python3 -c "print(repr($steps * 1e-6))")
+    line="scaling/run.sh: one thread pinned to each core, N $N, CPU ns per particle-step (median of 3):"
+    cpus=$(python3 -c "import os; print(' '.join(map(str, sorted(os.sched_getaffinity(0)))))")
+    for c in $cpus; do
+        vals=""
+        for _ in 1 2 3; do
+            taskset -c "$c" "$granite" run "$peers/granite_belt.cfg" --threads 1 \
+                --set "particles.[0].path=$dir/packing.csv" --set "stages.[0].duration=$dur" \
+                --set "walls.AB.point=[$XLO,0.0]" --set "walls.CD.point=[$XHI,0.0]" \
+                -o "$work/out" > "$work/log.txt" 2>&1 || continue
+            cpu=$(sed -n 's/.*stepping took [0-9.]* s (\([0-9.]*\) s CPU).*/\1/p' "$work/log.txt")
+            vals="$vals $(awk -v c="$cpu" -v n="$N" -v s="$steps" 'BEGIN { printf "%.1f", c * 1e9 / (n * s) }')"
+        done
+        line="$line  cpu$c $(echo $vals | tr ' ' '\n' | sort -n | sed -n 2p)"
+    done
+    echo "$line"
+fi
 python3 "$here/summary.py" "$work/results.txt"
