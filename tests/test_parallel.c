@@ -166,6 +166,57 @@ static void three_d_threads(void **st)
     state_free(&c);
 }
 
+/* Removing grains between steps (a stage's delete_above) leaves the pair pass's chunks cut
+ * for the old count; the next step's first pass, which walks the rows of the chunks each
+ * worker ran (gr_first_pass_range), must then fall back to equal slices of the particles
+ * that remain. The same stages with one and with two threads agree to round-off (the 1e-12
+ * m of one_and_two_threads_agree, reached here at step 1600 with the parallel pass in use
+ * on both sides of the removal); a particle skipped or walked twice in a step after the
+ * removal would be off by more than 1e-9 m. */
+static void threads_after_removal(void **st)
+{
+    (void)st;
+    char text[4096];
+    state s[2];
+    for (int k = 0; k < 2; k++) {
+        t_sim t;
+        t_sim_open_threads(&t, scene, 1);
+        double dt = gr_sim_dt(t.sim);
+        size_t n0 = gr_sim_count(t.sim);
+        t_sim_close(&t);
+        snprintf(text, sizeof text,
+                 "%sstages = ( { name = \"fall\"; duration = %.17g; delete_above = 0.1; },\n"
+                 "  { name = \"after\"; duration = %.17g; } );\n",
+                 scene, 800 * dt, 800 * dt);
+        t_sim_open_threads(&t, text, k + 1);
+        gr_diag d = {0};
+        if (gr_sim_run(t.sim, &d))
+            fail_msg("run failed: %s", d.msg);
+        s[k].n = gr_sim_count(t.sim);
+        s[k].dim = 2;
+        s[k].x = malloc(2 * s[k].n * sizeof(double));
+        s[k].v = malloc(2 * s[k].n * sizeof(double));
+        assert_non_null(s[k].x);
+        assert_non_null(s[k].v);
+        for (int a = 0; a < 2; a++) {
+            memcpy(s[k].x + a * s[k].n, gr_sim_field(t.sim, GR_FIELD_POSITION, a),
+                   s[k].n * sizeof(double));
+            memcpy(s[k].v + a * s[k].n, gr_sim_field(t.sim, GR_FIELD_VELOCITY, a),
+                   s[k].n * sizeof(double));
+        }
+        print_message("%d thread(s): %zu of %zu grains left, %zu contacts\n", k + 1, s[k].n, n0,
+                      gr_sim_contact_count(t.sim));
+        assert_true(s[k].n < n0);   /* the removal happened */
+        t_sim_close(&t);
+    }
+    assert_int_equal(s[0].n, s[1].n);
+    double dx = max_diff(s[0].x, s[1].x, 2 * s[0].n);
+    print_message("after the removal, 1 vs 2 threads: max |dx| %.3g m\n", dx);
+    assert_true(dx < 1e-12);
+    state_free(&s[0]);
+    state_free(&s[1]);
+}
+
 static void wall_candidates_exact(void **st)
 {
     (void)st;
@@ -185,6 +236,7 @@ int main(void)
         cmocka_unit_test(four_threads_repeat),
         cmocka_unit_test(one_and_two_threads_agree),
         cmocka_unit_test(three_d_threads),
+        cmocka_unit_test(threads_after_removal),
         cmocka_unit_test(wall_candidates_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
