@@ -19,6 +19,11 @@ option(GRANITE_BUILTIN_PLUGINS "Compile the bundled plugins into libgranite (no 
 # let GCC vectorise loops that reduce to a largest value, which it otherwise keeps scalar.
 add_compile_options(-Wall -Wextra -Werror -D_XOPEN_SOURCE=700 -fno-math-errno
                     -fno-trapping-math -fopenmp-simd)
+# ...and hints stay hints: clang reports a simd loop it could not vectorise (as under the
+# fuzzers' instrumentation) as a warning, which -Werror would make an error
+if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-Wno-pass-failed)
+endif()
 # GRANITE_NATIVE: code for this machine's CPU (AVX2/AVX-512 where it has them); measured
 # 16 % faster on the peer scene (docs/performance.md), but the binaries may not run on an
 # older CPU, so it is off by default and for packages
