@@ -93,9 +93,9 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi)
  * walk through memory each (docs/performance.md, "Large scenes"). Each particle sees the
  * same operations in the same order as there, so the results are the same bits. 'dim',
  * 'closing' and 'grav' (the scene has gravity: else the forces start at zero and the masses
- * are not read) are literals at the call sites; the loop vectorises (two particles a step
- * with SSE2). Notes the largest speed squared and the largest
- * coordinate (for the displacement bound, see skin_test) in *v2max and *xmax. */
+ * are not read) are literals at the call sites; the loop vectorises (two particles at a
+ * time with SSE2). Notes the largest speed squared and the largest coordinate (for the
+ * displacement bound, see skin_test) in *v2max and *xmax. */
 __attribute__((always_inline)) static inline void
 walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double dt,
                  const int dim, const bool closing, const bool grav, double *v2max,
@@ -126,7 +126,7 @@ walk_translation(gr_sim *sim, size_t lo, size_t hi, double hc, double h, double 
             f[a][i] = grav ? m[i] * g[a] : 0.0;
             v2 += va * va;
             double ax = fabs(xa);
-            xm = ax > xm ? ax : xm;   /* selects, not fmax: these vectorise */
+            xm = ax > xm ? ax : xm;   /* selects, which the simd reduction turns into max */
         }
         vm = v2 > vm ? v2 : vm;
     }
@@ -159,9 +159,9 @@ static void advance_range(gr_sim *sim, const step_job *j, size_t lo, size_t hi, 
     if (j->finish)   /* the last step's reduction (sparse: the halos, the walls) first */
         gr_reduce_slice(sim, lo, hi);
     bool closing = j->finish && sim->pend_kick;
-    double hc = sim->pend_h, v2m = 0, xm = 0, *v2 = &v2m, *xmp = &xm;
+    double hc = sim->pend_h, v2m, xm;
     /* one copy of the walk for each combination, so that none tests them per particle */
-#define WALK(D, C, G) walk_translation(sim, lo, hi, hc, j->h, j->dt, D, C, G, v2, xmp)
+#define WALK(D, C, G) walk_translation(sim, lo, hi, hc, j->h, j->dt, D, C, G, &v2m, &xm)
     switch ((sim->dim == 3) << 2 | closing << 1 | sim->has_gravity) {
     case 0: WALK(2, false, false); break;
     case 1: WALK(2, false, true); break;
@@ -185,9 +185,11 @@ static void advance_job(void *arg, int w)
 {
     step_job *j = arg;
     size_t it = 0, lo, hi;
-    j->v2max[w] = j->xmax[w] = 0;
+    double v2 = 0, xm = 0;   /* into the shared job once, at the end */
     while (gr_first_pass_range(j->sim, w, j->nw, &it, &lo, &hi))
-        advance_range(j->sim, j, lo, hi, &j->v2max[w], &j->xmax[w]);
+        advance_range(j->sim, j, lo, hi, &v2, &xm);
+    j->v2max[w] = v2;
+    j->xmax[w] = xm;
 }
 
 /* the largest displacement squared of a particle since the last neighbour build */
