@@ -521,9 +521,11 @@ static int cut_chunks(gr_sim *sim, par_job *j)
         j->owner = no;
         j->capch = c;
     }
-    for (int w = 0; w < j->nw; w++)   /* each share's own worker until a pass says */
-        for (size_t q = c * (size_t)w / (size_t)j->nw; q < c * (size_t)(w + 1) / (size_t)j->nw; q++)
-            j->owner[q] = (unsigned char)w;
+    for (int w = 0; w < j->nw; w++) {   /* each share's own worker until a pass says */
+        size_t q0, q1;
+        gr_slice_of(c, w, j->nw, &q0, &q1);
+        memset(j->owner + q0, w, q1 - q0);
+    }
     size_t total = 0;
     for (size_t q = 0; q < c; q++) {
         gr_chunk *k = &j->ch[q];
@@ -594,9 +596,8 @@ static void own_targets(gr_sim *sim, range_out *o)
     }
 }
 
-/* Per-chunk results are kept in locals and written to the job once at the end: the job's
- * small per-worker arrays share cache lines, and the two cores here are ~220 ns apart
- * (a line moved per chunk and worker was a measurable share of a 10k-grain step). */
+/* The status and contact count are kept in locals and written to the job once at the end
+ * (the job's small per-worker arrays share cache lines). */
 static void pair_job(void *arg, int w)
 {
     par_job *j = arg;
@@ -604,7 +605,7 @@ static void pair_job(void *arg, int w)
     j->dg[w].status = 0;
     j->dg[w].msg[0] = 0;
     int rc = GR_OK;
-    size_t ncontact = 0, ntook = 0, took[8 * GR_MAX_THREADS];
+    size_t ncontact = 0;
     /* worker 0 holds the batch buffer the walls use, so it starts with them */
     if (w == 0 && sim->nwalls) {   /* into their own arrays: chunks write f meanwhile */
         sim->nwall_hit = 0;
@@ -614,8 +615,7 @@ static void pair_job(void *arg, int w)
     size_t q;
     while (!rc && take_chunk(j, w, &q)) {
         const gr_chunk *k = &j->ch[q];
-        if (ntook < sizeof took / sizeof took[0])
-            took[ntook++] = q;
+        j->owner[q] = (unsigned char)w;   /* for the next first pass (gr_first_pass_range) */
         range_out o;
         own_targets(sim, &o);
         o.halo = j->halo + k->h0 * (size_t)j->hs;
@@ -627,8 +627,6 @@ static void pair_job(void *arg, int w)
         rc = pairs_range(sim, sim->wbb[w], k->r0, k->r1, &o, &j->dg[w]);
         ncontact += o.ncontact;
     }
-    for (size_t t = 0; t < ntook; t++)
-        j->owner[took[t]] = (unsigned char)w;
     j->rc[w] = rc;
     j->ncontact[w] = ncontact;
 }
@@ -792,10 +790,10 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
         }
         sim->wdirty = false;
     }
-    for (int w = 0; w < j->nw; w++) {
-        uint64_t front = j->nch * (size_t)w / (size_t)j->nw;
-        uint64_t back = j->nch * (size_t)(w + 1) / (size_t)j->nw;
-        atomic_store_explicit(&j->share[w], front << 32 | back, memory_order_relaxed);
+    for (int w = 0; w < j->nw; w++) {   /* the shares: the same split as the owners' */
+        size_t front, back;
+        gr_slice_of(j->nch, w, j->nw, &front, &back);
+        atomic_store_explicit(&j->share[w], (uint64_t)front << 32 | back, memory_order_relaxed);
     }
     gr_pool_run(sim->pool, pair_job, j);
     sim->ncontacts = 0;
