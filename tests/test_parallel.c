@@ -178,16 +178,16 @@ static void threads_after_removal(void **st)
     (void)st;
     char text[4096];
     state s[2];
+    t_sim t;
+    t_sim_open_threads(&t, scene, 1);   /* the step and the count before the removal */
+    double dt = gr_sim_dt(t.sim);
+    size_t n0 = gr_sim_count(t.sim);
+    t_sim_close(&t);
+    snprintf(text, sizeof text,
+             "%sstages = ( { name = \"fall\"; duration = %.17g; delete_above = 0.1; },\n"
+             "  { name = \"after\"; duration = %.17g; } );\n",
+             scene, 800 * dt, 800 * dt);
     for (int k = 0; k < 2; k++) {
-        t_sim t;
-        t_sim_open_threads(&t, scene, 1);
-        double dt = gr_sim_dt(t.sim);
-        size_t n0 = gr_sim_count(t.sim);
-        t_sim_close(&t);
-        snprintf(text, sizeof text,
-                 "%sstages = ( { name = \"fall\"; duration = %.17g; delete_above = 0.1; },\n"
-                 "  { name = \"after\"; duration = %.17g; } );\n",
-                 scene, 800 * dt, 800 * dt);
         t_sim_open_threads(&t, text, k + 1);
         gr_diag d = {0};
         if (gr_sim_run(t.sim, &d))
