@@ -484,8 +484,13 @@ typedef struct par_job {
     int hs;
     size_t ch_build;           /* the neighbour list (builds) the chunks were cut for */
     bool ch_ok;
-    /* worker w's share of chunks: [front, back) packed as front << 32 | back */
-    _Atomic uint64_t share[GR_MAX_THREADS];
+    /* worker w's share of chunks: [front, back) packed as front << 32 | back; each on a
+     * cache line of its own, so that one worker taking its next chunk does not take the
+     * line holding another's share away from that worker's core */
+    struct {
+        _Atomic uint64_t v;
+        char pad[56];
+    } share[GR_MAX_THREADS];
     size_t ncontact[GR_MAX_THREADS];
     gr_diag dg[GR_MAX_THREADS];
     int rc[GR_MAX_THREADS];
@@ -569,13 +574,13 @@ static bool take_chunk(par_job *j, int w, size_t *out)
 {
     for (int s = 0; s < j->nw; s++) {
         int q = (w + s) % j->nw;
-        uint64_t v = atomic_load_explicit(&j->share[q], memory_order_relaxed);
+        uint64_t v = atomic_load_explicit(&j->share[q].v, memory_order_relaxed);
         for (;;) {
             uint64_t front = v >> 32, back = v & 0xffffffffu;
             if (front >= back)
                 break;
             uint64_t nv = s == 0 ? (front + 1) << 32 | back : front << 32 | (back - 1);
-            if (atomic_compare_exchange_weak_explicit(&j->share[q], &v, nv,
+            if (atomic_compare_exchange_weak_explicit(&j->share[q].v, &v, nv,
                                                       memory_order_acq_rel,
                                                       memory_order_relaxed)) {
                 *out = s == 0 ? front : back - 1;
@@ -793,7 +798,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
     for (int w = 0; w < j->nw; w++) {   /* the shares: the same split as the owners' */
         size_t front, back;
         gr_slice_of(j->nch, w, j->nw, &front, &back);
-        atomic_store_explicit(&j->share[w], (uint64_t)front << 32 | back, memory_order_relaxed);
+        atomic_store_explicit(&j->share[w].v, (uint64_t)front << 32 | back, memory_order_relaxed);
     }
     gr_pool_run(sim->pool, pair_job, j);
     sim->ncontacts = 0;
