@@ -204,11 +204,11 @@ static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, const range
  * sites, so each variant folds its tests away. */
 __attribute__((always_inline)) static inline void geom2(const gr_particles *p,
                                                        gr_batch_buf *restrict bb, size_t n, bool rot,
-                         bool vt, bool inertia)
+                         bool vt, bool inertia, bool mats)
 {
     const double *restrict x = p->x[0], *restrict y = p->x[1];
     const double *restrict vx = p->v[0], *restrict vy = p->v[1];
-    const double *restrict r = p->r, *restrict m = p->m;
+    const double *restrict r = p->r, *restrict im = p->inv_m;
     const double *restrict w = rot ? p->w[2] : NULL, *restrict ii = p->inv_i;
     const int32_t *restrict mat = p->mat;
     for (size_t k = 0; k < n; k++) {
@@ -220,15 +220,17 @@ __attribute__((always_inline)) static inline void geom2(const gr_particles *p,
         double nx = dist > 0 ? dx * inv : 0.0, ny = dist > 0 ? dy * inv : 1.0;
         double ri = r[i], rj = r[j], delta = ri + rj - dist;
         double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
-        bb->mi[k] = mat[i];
-        bb->mj[k] = mat[j];
+        if (mats) {
+            bb->mi[k] = mat[i];
+            bb->mj[k] = mat[j];
+        }
         bb->nrm[0][k] = nx;
         bb->nrm[1][k] = ny;
         bb->delta[k] = delta;
         bb->arm_i[k] = ai;
         bb->arm_j[k] = aj;
         bb->reff[k] = ri * rj / (ri + rj);
-        bb->meff[k] = m[i] * m[j] / (m[i] + m[j]);
+        bb->meff[k] = 1.0 / (im[i] + im[j]);   /* m_i m_j / (m_i + m_j) */
         double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j];
         double vn = dvx * nx + dvy * ny;
         bb->vn[k] = vn;
@@ -246,20 +248,31 @@ __attribute__((always_inline)) static inline void geom2(const gr_particles *p,
     }
 }
 
+/* Whether the pairs' batches need the particles' materials gathered: not in a scene of one
+ * material, where every index is 0 and the batch buffers (zeroed when made, and given only
+ * zeros by the walls then) already hold it. */
+static bool pair_materials(const gr_sim *sim)
+{
+    return sim->nmats > 1;
+}
+
 static void geom2_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
 {
     const gr_particles *p = &sim->p;
     uint32_t needs = sim->chain.needs;
     bool vt = needs & GR_NEED_VT, inertia = p->rot && (needs & GR_NEED_INERTIA);
+    bool mats = pair_materials(sim);
     /* every combination with literal flags, so each copy is a straight vectorisable loop */
+#define GEOM2(R, V, I) (mats ? geom2(p, bb, n, R, V, I, true) : geom2(p, bb, n, R, V, I, false))
     switch ((p->rot ? 4 : 0) | (vt ? 2 : 0) | (inertia ? 1 : 0)) {
-    case 7: geom2(p, bb, n, true, true, true); break;
-    case 6: geom2(p, bb, n, true, true, false); break;
-    case 5: geom2(p, bb, n, true, false, true); break;
-    case 4: geom2(p, bb, n, true, false, false); break;
-    case 2: geom2(p, bb, n, false, true, false); break;
-    default: geom2(p, bb, n, false, false, false); break;
+    case 7: GEOM2(true, true, true); break;
+    case 6: GEOM2(true, true, false); break;
+    case 5: GEOM2(true, false, true); break;
+    case 4: GEOM2(true, false, false); break;
+    case 2: GEOM2(false, true, false); break;
+    default: GEOM2(false, false, false); break;
     }
+#undef GEOM2
 }
 
 /* 3D: the same quantities with a 3-component spin */
@@ -267,6 +280,7 @@ static void geom3(const gr_sim *sim, gr_batch_buf *bb, size_t n)
 {
     const gr_particles *p = &sim->p;
     uint32_t needs = sim->chain.needs;
+    bool mats = pair_materials(sim);
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
         double dx[3], r2 = 0;
@@ -280,13 +294,15 @@ static void geom3(const gr_sim *sim, gr_batch_buf *bb, size_t n)
             nv[2] = 1;
         double delta = p->r[i] + p->r[j] - dist;
         double ai = p->r[i] - 0.5 * delta, aj = p->r[j] - 0.5 * delta;
-        bb->mi[k] = p->mat[i];
-        bb->mj[k] = p->mat[j];
+        if (mats) {
+            bb->mi[k] = p->mat[i];
+            bb->mj[k] = p->mat[j];
+        }
         bb->delta[k] = delta;
         bb->arm_i[k] = ai;
         bb->arm_j[k] = aj;
         bb->reff[k] = p->r[i] * p->r[j] / (p->r[i] + p->r[j]);
-        bb->meff[k] = p->m[i] * p->m[j] / (p->m[i] + p->m[j]);
+        bb->meff[k] = 1.0 / (p->inv_m[i] + p->inv_m[j]);
         double dv[3], vn = 0, s[3] = {0};
         for (int a = 0; a < 3; a++) {
             bb->nrm[a][k] = nv[a];
@@ -330,7 +346,7 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
 }
 
 /* The arrays a pair reads of its partner j (the scan and the geometry): positions, radius,
- * velocity, spin, mass, inverse inertia, material. In the sort's cell order a row's
+ * velocity, spin, inverse mass and inertia, material (of several). In the sort's cell order a row's
  * partners lie in its own cell row and the next; the next row's particles are first read
  * as partners, far enough ahead in memory that the hardware does not fetch them in time
  * once the scene is larger than the caches. The scan starts them a few dozen pairs early
@@ -361,10 +377,11 @@ static void partner_arrays(const gr_sim *sim, partner_lines *pl)
         for (int a = sim->dim == 2 ? 2 : 0; a < 3; a++)
             partner_add(pl, p->w[a], sizeof(double));
     partner_add(pl, p->r, sizeof(double));
-    partner_add(pl, p->m, sizeof(double));
+    partner_add(pl, p->inv_m, sizeof(double));
     if (p->rot && (sim->chain.needs & GR_NEED_INERTIA))
         partner_add(pl, p->inv_i, sizeof(double));
-    partner_add(pl, p->mat, sizeof(int32_t));
+    if (pair_materials(sim))
+        partner_add(pl, p->mat, sizeof(int32_t));
 }
 
 /* the bytes a particle has in those arrays */
