@@ -346,11 +346,11 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
 }
 
 /* The arrays a pair reads of its partner j (the scan and the geometry): positions, radius,
- * velocity, spin, inverse mass and inertia, material (of several). In the sort's cell order a row's
- * partners lie in its own cell row and the next; the next row's particles are first read
- * as partners, far enough ahead in memory that the hardware does not fetch them in time
- * once the scene is larger than the caches. The scan starts them a few dozen pairs early
- * (docs/performance.md, "Large scenes"). */
+ * velocity, spin, inverse mass and inertia, material (in a scene of several). In the sort's
+ * cell order a row's partners lie in its own cell row and the next; the next row's particles
+ * are first read as partners, far enough ahead in memory that the hardware does not fetch
+ * them in time once the scene is larger than the caches. The scan starts them a few dozen
+ * pairs early (docs/performance.md, "Large scenes"). */
 typedef struct partner_lines {
     const char *base[16];      /* 3D with spin: 13 */
     unsigned char size[16];
