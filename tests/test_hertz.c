@@ -178,6 +178,17 @@ static void pair_unequal_3d(void **state)
         pair_impact(3, &alumina, 0.01, &cast_iron, 0.004, speeds[k]);
 }
 
+/* the same in 2D, whose pair geometry gathers the materials only in a scene of several
+ * (core/contacts.c, pair_materials): with the gather left out both grains read as
+ * alumina, and the peak overlap came out 29 % short */
+static void pair_unequal_2d(void **state)
+{
+    (void)state;
+    const double speeds[] = {0.5, 5.0, 10.0};
+    for (int k = 0; k < 3; k++)
+        pair_impact(2, &alumina, 0.01, &cast_iron, 0.004, speeds[k]);
+}
+
 /* A sphere dropping (no gravity) onto the plane z = 0 at speed v. The wall's material has
  * a modulus 1e15 times the sphere's, so E* = E / (1 - nu^2) to 1e-15: a rigid wall. */
 static void wall_impact(int dim, const t_material *m1, double r, double v)
@@ -237,6 +248,7 @@ int main(void)
         cmocka_unit_test(pair_equal_3d),
         cmocka_unit_test(pair_equal_2d),
         cmocka_unit_test(pair_unequal_3d),
+        cmocka_unit_test(pair_unequal_2d),
         cmocka_unit_test(wall_3d),
         cmocka_unit_test(wall_2d),
     };
