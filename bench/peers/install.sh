@@ -18,4 +18,4 @@ else
 fi
 # LAMMPS must have GRANULAR (pair granular, fix wall/gran); LIGGGHTS the cdt rolling model.
 { lmp -h 2>&1 || true; } | grep -c 'GRANULAR' >/dev/null || { echo "install.sh: this lmp lacks the GRANULAR package" >&2; exit 1; }
-{ liggghts -h 2>&1 || true; } | grep -c 'cdt' >/dev/null || { echo "install.sh: this liggghts lacks rolling_friction cdt" >&2; exit 1; }
+{ liggghts -log none -h 2>&1 || true; } | grep -c 'cdt' >/dev/null || { echo "install.sh: this liggghts lacks rolling_friction cdt" >&2; exit 1; }

@@ -88,7 +88,7 @@ run_one() {
 echo "run.sh: N = $n particles, $steps steps, $runs rounds, granite --threads $threads; work $work"
 echo "run.sh: load before: $(uptime | sed 's/.*load average/load average/')"
 echo "run.sh: $(lmp -h 2>/dev/null | grep -m1 'Large-scale' | sed 's/ *$//' || true)"
-echo "run.sh: $({ liggghts -h 2>/dev/null || true; } | grep -m1 'Version' || true)"
+echo "run.sh: $({ liggghts -log none -h 2>/dev/null || true; } | grep -m1 'Version' || true)"
 echo "run.sh: granite $("$granite" --version 2>/dev/null || echo '?')"
 for c in $codes; do
     run_one "$c" "$work/one" 0 one
