@@ -5,7 +5,7 @@
 #   half a box (~10k), 2 boxes (~43k), 8 (~170k) and 32 (~680k particles),
 # so every size starts from the same settled contact network per particle.
 #
-#   bench/scaling/run.sh                 # ~6 min on 2 cores
+#   bench/scaling/run.sh                 # ~6-10 min on 2 cores
 #   SIZES="half 2" THREADS="1 2" RUNS=3 WORK_PS=2e7 bench/scaling/run.sh
 #
 # Every run takes STEPS (300) steps from the packing, so every size simulates the same
@@ -17,6 +17,15 @@
 # and thread counts are interleaved in each of RUNS (3) rounds; the summary prints medians:
 # particle-steps/s by wall time (what threads should raise), by CPU time, and the cost per
 # particle-step in ns.
+#
+# The two vCPUs of the machine this was written on are not alike, and which is faster
+# changes from hour to hour (docs/performance.md, "Two threads"). A one-thread run left to
+# the scheduler lands on either, so its sizes could be measured on different cores and its
+# rate against two threads depends on where it ran. With PIN=1 (the default where taskset
+# exists and the process may use two or more CPUs) every one-thread run is made once on
+# each CPU, pinned, in every round: the cost against N is compared on one core at a time,
+# and two threads (left to the scheduler on all of them) against the faster core's rate,
+# with the ceiling that the slower core leaves printed beside it. PIN=0: unpinned, as before.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -39,17 +48,29 @@ for s in $sizes; do
     python3 "$peers/make_packing.py" --csv-only "${opt[@]}" "$work/base.csv" "$work/n_$s" >/dev/null
 done
 
-# run_one SIZE THREADS TAG: REPS runs of STEPS steps, their stepping times summed
+cpus=$(python3 -c "import os; print(' '.join(map(str, sorted(os.sched_getaffinity(0)))))")
+pin=${PIN:-}
+if [ -z "$pin" ]; then
+    if command -v taskset > /dev/null && [ "$(echo $cpus | wc -w)" -ge 2 ]; then pin=1; else pin=0; fi
+fi
+if [ "$pin" = 1 ] && ! command -v taskset > /dev/null; then
+    echo "scaling/run.sh: PIN=1 needs taskset (util-linux)" >&2; exit 1
+fi
+
+# run_one SIZE THREADS TAG [CPU]: REPS runs of STEPS steps, their stepping times summed;
+# with CPU, pinned to it
 run_one() {
-    local s=$1 t=$2 tag=$3 dir=$work/n_$1 N XLO XHI reps
+    local s=$1 t=$2 tag=$3 core=${4:--} dir=$work/n_$1 N XLO XHI reps
+    local -a launch=()
+    [ "$core" = - ] || launch=(taskset -c "$core")
     N=$(. "$dir/packing.env"; echo "$N")
     XLO=$(. "$dir/packing.env"; echo "$XLO")
     XHI=$(. "$dir/packing.env"; echo "$XHI")
     reps=$(awk -v w="$work_ps" -v n="$N" -v s="$steps" 'BEGIN { r = int(w / (n * s) + 0.5); print (r < 1 ? 1 : r) }')
-    local dur wall=0 cpu=0 ps=0 rss=0 contacts=0
+    local dur wall=0 cpu=0 ps=0 rss=0 contacts=0 w c
     dur=$(python3 -c "print(repr($steps * 1e-6))")
     for _ in $(seq 1 "$reps"); do
-        if ! "$TIME" -f '%M' -o "$work/time.txt" "$granite" run "$peers/granite_belt.cfg" \
+        if ! "$TIME" -f '%M' -o "$work/time.txt" "${launch[@]}" "$granite" run "$peers/granite_belt.cfg" \
             --threads "$t" --set "particles.[0].path=$dir/packing.csv" \
             --set "stages.[0].duration=$dur" --set "walls.AB.point=[$XLO,0.0]" \
             --set "walls.CD.point=[$XHI,0.0]" -o "$work/out" > "$work/log.txt" 2>&1; then
@@ -65,46 +86,25 @@ run_one() {
         ps=$(awk -v a="$ps" -v n="$N" -v s="$steps" 'BEGIN { print a + n * s }')
         rss=$(awk -v a="$rss" -v b="$(tail -1 "$work/time.txt")" 'BEGIN { print (b > a ? b : a) }')
     done
-    echo "$s $N $t $tag $steps $reps $wall $cpu $ps $rss $contacts" >> "$work/results.txt"
-    printf '  N %7d  threads %d  %-5s %2d x %d steps  loop wall %7.2f s  cpu %7.2f s  %5.2f contacts/grain  RSS %7.1f MiB\n' \
-        "$N" "$t" "$tag" "$reps" "$steps" "$wall" "$cpu" \
+    echo "$s $N $t $tag $steps $reps $wall $cpu $ps $rss $contacts $core" >> "$work/results.txt"
+    printf '  N %7d  threads %d  cpu %-3s %-5s %2d x %d steps  loop wall %7.2f s  cpu %7.2f s  %5.2f contacts/grain  RSS %7.1f MiB\n' \
+        "$N" "$t" "$core" "$tag" "$reps" "$steps" "$wall" "$cpu" \
         "$(awk -v c="$contacts" -v n="$N" 'BEGIN { print c / n }')" "$(awk -v k="$rss" 'BEGIN { print k / 1024 }')"
 }
 
 : > "$work/results.txt"
-echo "scaling/run.sh: sizes '$sizes', threads '$thread_list', $runs rounds, $steps steps a run, $work_ps particle-steps a sample; work $work"
+echo "scaling/run.sh: sizes '$sizes', threads '$thread_list', $runs rounds, $steps steps a run, $work_ps particle-steps a sample; one thread pinned to each of CPUs '$cpus': $([ "$pin" = 1 ] && echo yes || echo no); work $work"
 echo "scaling/run.sh: load before: $(uptime | sed 's/.*load average/load average/')"
 for r in $(seq 1 "$runs"); do
     for s in $sizes; do
-        for t in $thread_list; do run_one "$s" "$t" "run$r"; done
+        for t in $thread_list; do
+            if [ "$t" = 1 ] && [ "$pin" = 1 ]; then
+                for c in $cpus; do run_one "$s" 1 "run$r" "$c"; done
+            else
+                run_one "$s" "$t" "run$r"
+            fi
+        done
     done
 done
 echo "scaling/run.sh: load after: $(uptime | sed 's/.*load average/load average/')"
-
-# The cores of a shared VM need not be alike (docs/performance.md, "Two threads"): one
-# thread pinned to each core in turn on the smallest size, so that the two-thread speedup
-# can be read against what each core does alone at the time of the run.
-if command -v taskset > /dev/null && [ "${CORE_PROBE:-1}" = 1 ]; then
-    first=${sizes%% *}
-    dir=$work/n_$first
-    N=$(. "$dir/packing.env"; echo "$N")
-    XLO=$(. "$dir/packing.env"; echo "$XLO")
-    XHI=$(. "$dir/packing.env"; echo "$XHI")
-    dur=$(python3 -c "print(repr($steps * 1e-6))")
-    line="scaling/run.sh: one thread pinned to each core, N $N, CPU ns per particle-step (median of 3):"
-    cpus=$(python3 -c "import os; print(' '.join(map(str, sorted(os.sched_getaffinity(0)))))")
-    for c in $cpus; do
-        vals=""
-        for _ in 1 2 3; do
-            taskset -c "$c" "$granite" run "$peers/granite_belt.cfg" --threads 1 \
-                --set "particles.[0].path=$dir/packing.csv" --set "stages.[0].duration=$dur" \
-                --set "walls.AB.point=[$XLO,0.0]" --set "walls.CD.point=[$XHI,0.0]" \
-                -o "$work/out" > "$work/log.txt" 2>&1 || continue
-            cpu=$(sed -n 's/.*stepping took [0-9.]* s (\([0-9.]*\) s CPU).*/\1/p' "$work/log.txt")
-            vals="$vals $(awk -v c="$cpu" -v n="$N" -v s="$steps" 'BEGIN { printf "%.1f", c * 1e9 / (n * s) }')"
-        done
-        line="$line  cpu$c $(echo $vals | tr ' ' '\n' | sort -n | sed -n 2p)"
-    done
-    echo "$line"
-fi
 python3 "$here/summary.py" "$work/results.txt"
