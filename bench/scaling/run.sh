@@ -25,7 +25,8 @@
 # exists and the process may use two or more CPUs) every one-thread run is made once on
 # each CPU, pinned, in every round: the cost against N is compared on one core at a time,
 # and two threads (left to the scheduler on all of them) against the faster core's rate,
-# with the ceiling that the slower core leaves printed beside it. PIN=0: unpinned, as before.
+# with the ceiling that the slower core leaves printed beside it. PIN=0: unpinned, as before;
+# CPUS="0 1": the CPUs to pin to (default: every CPU this process may use).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -48,7 +49,7 @@ for s in $sizes; do
     python3 "$peers/make_packing.py" --csv-only "${opt[@]}" "$work/base.csv" "$work/n_$s" >/dev/null
 done
 
-cpus=$(python3 -c "import os; print(' '.join(map(str, sorted(os.sched_getaffinity(0)))))")
+cpus=${CPUS:-$(python3 -c "import os; print(' '.join(map(str, sorted(os.sched_getaffinity(0)))))")}
 pin=${PIN:-}
 if [ -z "$pin" ]; then
     if command -v taskset > /dev/null && [ "$(echo $cpus | wc -w)" -ge 2 ]; then pin=1; else pin=0; fi
