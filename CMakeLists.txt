@@ -78,9 +78,11 @@ file(RELATIVE_PATH GR_PLUGIN_REL_LIBDIR ${CMAKE_INSTALL_FULL_LIBDIR} ${GR_PLUGIN
 file(RELATIVE_PATH GR_PLUGIN_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${GR_PLUGIN_INSTALL_DIR})
 file(RELATIVE_PATH GR_LIB_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
 
-add_subdirectory(core)
-add_subdirectory(cli)
+# layers, bottom up (docs/architecture.md): libgranite, the plugins, the studies, the tools
+add_subdirectory(src)
 add_subdirectory(plugins)
+add_subdirectory(studies/belt_vortex)
+add_subdirectory(tools/granite)
 if(GRANITE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
@@ -94,6 +96,9 @@ if(GRANITE_BENCH)
   endforeach()
 endif()
 include(cmake/package.cmake)   # graniteConfig.cmake, granite.pc: the plugin SDK
+# the include directions of the layers (docs/architecture.md): an upward include fails the build
+add_custom_target(check_layers ALL COMMAND bash ${PROJECT_SOURCE_DIR}/.ci/layers ${PROJECT_SOURCE_DIR}
+  COMMENT "include directions of the layers" VERBATIM)
 if(GRANITE_TESTS)
   gr_require_lib(CMOCKA cmocka.h cmocka libcmocka-dev)
   enable_testing()

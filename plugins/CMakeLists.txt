@@ -33,8 +33,8 @@ if(GRANITE_BUILTIN_PLUGINS)
     get_filename_component(dir ${src} DIRECTORY)
     get_filename_component(room ${dir} NAME)
     set(fn gr_builtin_${room}_${stem})
-    target_sources(granite PRIVATE ${src})
-    set_source_files_properties(${src} TARGET_DIRECTORY granite PROPERTIES
+    target_sources(granite_objects PRIVATE ${src})
+    set_source_files_properties(${src} TARGET_DIRECTORY granite_objects PROPERTIES
       COMPILE_DEFINITIONS "gr_plugin_query=${fn}")
     string(APPEND GR_BUILTIN_DECLS "const gr_plugin *${fn}(uint32_t index);\n")
     string(APPEND GR_BUILTIN_ROWS "    {${fn}, \"builtin:${room}/${stem}.c\"},\n")
@@ -44,7 +44,7 @@ if(GRANITE_BUILTIN_PLUGINS)
     "${GR_BUILTIN_DECLS}"
     "const struct gr_builtin { gr_plugin_query_fn q; const char *file; } gr_builtin_table[] = {\n"
     "${GR_BUILTIN_ROWS}    {0, 0}\n};\n")
-  target_sources(granite PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.c)
-  target_compile_definitions(granite PRIVATE GR_BUILTIN_PLUGINS=1)
+  target_sources(granite_objects PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.c)
+  target_compile_definitions(granite_objects PRIVATE GR_BUILTIN_PLUGINS=1)
   target_link_libraries(granite PRIVATE ${GSL_LIB} ${GSLCBLAS_LIB})
 endif()

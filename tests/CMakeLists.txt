@@ -1,14 +1,21 @@
 # Every tests/test_*.c is a cmocka executable registered with ctest; every
 # tests/fixtures/plugins/*.c is a plugin module built into its own folder
 # (${CMAKE_BINARY_DIR}/tests/plugins/<stem>/) so a test can put exactly it on the path.
-add_library(gr_test_support STATIC support.c)
-target_include_directories(gr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMOCKA_INCLUDE})
+# Tests go through the front doors: the CLI, scenario files, libgranite's public API. The
+# fuzz regression test replays the white-box harnesses, so it alone links the static
+# library with every symbol (gr_test_support_internal).
+foreach(kind "" _internal)
+  add_library(gr_test_support${kind} STATIC support.c)
+  target_include_directories(gr_test_support${kind} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+    ${CMOCKA_INCLUDE})
+  target_compile_definitions(gr_test_support${kind} PUBLIC
+    GR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GR_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    GR_CLI="$<TARGET_FILE:granite_cli>"
+    GR_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins")
+endforeach()
 target_link_libraries(gr_test_support PUBLIC granite ${CMOCKA_LIB} ${MATH_LIB})
-target_compile_definitions(gr_test_support PUBLIC
-  GR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  GR_BINARY_DIR="${CMAKE_BINARY_DIR}"
-  GR_CLI="$<TARGET_FILE:granite_cli>"
-  GR_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins")
+target_link_libraries(gr_test_support_internal PUBLIC granite_internal ${CMOCKA_LIB} ${MATH_LIB})
 
 file(GLOB GR_FIXTURE_PLUGINS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/plugins/*.c)
 set(GR_FIXTURE_TARGETS)
@@ -27,7 +34,11 @@ file(GLOB GR_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${GR_TESTS})
   get_filename_component(stem ${src} NAME_WE)
   add_executable(${stem} ${src})
-  target_link_libraries(${stem} PRIVATE gr_test_support)
+  if(stem STREQUAL "test_fuzz_regressions")
+    target_link_libraries(${stem} PRIVATE gr_test_support_internal)
+  else()
+    target_link_libraries(${stem} PRIVATE gr_test_support)
+  endif()
   if(GR_FIXTURE_TARGETS)
     add_dependencies(${stem} ${GR_FIXTURE_TARGETS})
   endif()
@@ -41,8 +52,7 @@ endforeach()
 
 # not a test: rewrites the checkpoint fuzzer's seeds (tests/fuzz/make_seeds.c says when)
 add_executable(fuzz_make_seeds fuzz/make_seeds.c)
-target_link_libraries(fuzz_make_seeds PRIVATE granite ${MATH_LIB})
-target_include_directories(fuzz_make_seeds PRIVATE ${CONFIG_INCLUDE})
+target_link_libraries(fuzz_make_seeds PRIVATE granite_internal ${MATH_LIB})
 
 # test_stability's 50 000-particle case (1 s under the belts, a few minutes) is its own
 # ctest, labelled slow: the sanitizer pass of .ci/test leaves it out (-LE slow)

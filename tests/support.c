@@ -74,7 +74,9 @@ int t_sim_try(t_sim *t, const char *text, gr_diag *d)
         rc = gr_scenario_load("test.cfg", text, NULL, 0, &t->sc, d);
     gr_run_options opt = {.progress = 0};
     if (!rc)
-        rc = gr_sim_create(t->sc, t->reg, &opt, &t->sim, d);
+        rc = gr_run_create(t->sc, t->reg, &opt, &t->run, d);
+    if (!rc)
+        t->sim = gr_run_sim(t->run);
     return rc;
 }
 
@@ -87,22 +89,23 @@ void t_sim_open(t_sim *t, const char *text, const char *const *sets, int nsets)
         rc = gr_scenario_load("test.cfg", text, sets, nsets, &t->sc, &d);
     gr_run_options opt = {.progress = 0};
     if (!rc)
-        rc = gr_sim_create(t->sc, t->reg, &opt, &t->sim, &d);
+        rc = gr_run_create(t->sc, t->reg, &opt, &t->run, &d);
     if (rc)
         fail_msg("scenario failed: %s", d.msg);
+    t->sim = gr_run_sim(t->run);
 }
 
 void t_sim_run(t_sim *t, const char *text)
 {
     t_sim_open(t, text, NULL, 0);
     gr_diag d = {0};
-    if (gr_sim_run(t->sim, &d))
+    if (gr_run_execute(t->run, &d))
         fail_msg("run failed: %s", d.msg);
 }
 
 void t_sim_close(t_sim *t)
 {
-    gr_sim_destroy(t->sim);
+    gr_run_destroy(t->run);
     gr_scenario_free(t->sc);
     if (t->reg)
         gr_registry_close(t->reg);
@@ -116,4 +119,12 @@ void t_close_rel(const char *what, double a, double b, double rel)
                   err, rel);
     if (!(err <= rel && err >= -rel))
         fail_msg("%s: %.9g vs %.9g: relative error %.3g exceeds %.3g", what, a, b, err, rel);
+}
+
+int t_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
+                 gr_run **run, gr_sim **sim, gr_diag *d)
+{
+    int rc = gr_run_create(sc, reg, opt, run, d);
+    *sim = rc ? NULL : gr_run_sim(*run);
+    return rc;
 }

@@ -25,14 +25,19 @@ char *t_read(const char *path);
 typedef struct t_sim {
     gr_registry *reg;
     gr_scenario *sc;
-    gr_sim *sim;
+    gr_run *run;
+    gr_sim *sim;            /* gr_run_sim(run) */
 } t_sim;
 void t_sim_open(t_sim *t, const char *text, const char *const *sets, int nsets);
 /* like t_sim_open but returns the status and the diagnostic instead of failing */
 int t_sim_try(t_sim *t, const char *text, gr_diag *d);
 void t_sim_close(t_sim *t);
-/* t_sim_open, then gr_sim_run to the end of the scene's stages (fails the test on an error) */
+/* t_sim_open, then gr_run_execute to the end of the scene's stages (fails the test on an error) */
 void t_sim_run(t_sim *t, const char *text);
+
+/* gr_run_create, with *sim its simulation (NULL when it fails) */
+int t_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
+                 gr_run **run, gr_sim **sim, gr_diag *d);
 
 /* |a - b| <= rel * |b|, with a message naming what */
 void t_close_rel(const char *what, double a, double b, double rel);

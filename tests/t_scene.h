@@ -100,18 +100,24 @@ static inline double t_hertz_duration(double mstar, double rstar, double estar, 
  * one thread, so that their cost does not hang on the machine's load (with the OpenMP
  * workers the core once had, spinning at every force pass, test_settle cost 14x the CPU
  * time of one thread under ctest on two shared cores). */
-static inline void t_sim_open_threads(t_sim *t, const char *text, int threads)
+static inline void t_sim_open_opt(t_sim *t, const char *text, const gr_run_options *opt)
 {
     gr_diag d = {0};
     memset(t, 0, sizeof *t);
     int rc = gr_registry_open(NULL, &t->reg, &d);
     if (!rc)
         rc = gr_scenario_load("test.cfg", text, NULL, 0, &t->sc, &d);
-    gr_run_options opt = {.progress = 0, .threads = threads};
     if (!rc)
-        rc = gr_sim_create(t->sc, t->reg, &opt, &t->sim, &d);
+        rc = gr_run_create(t->sc, t->reg, opt, &t->run, &d);
     if (rc)
         fail_msg("scenario failed: %s", d.msg);
+    t->sim = gr_run_sim(t->run);
+}
+
+static inline void t_sim_open_threads(t_sim *t, const char *text, int threads)
+{
+    gr_run_options opt = {.progress = 0, .threads = threads};
+    t_sim_open_opt(t, text, &opt);
 }
 
 static inline void t_step(gr_sim *sim, long n)

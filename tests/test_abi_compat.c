@@ -99,13 +99,15 @@ static void next_major_refused(void **state)
     assert_non_null(strstr(d.msg, want));   /* the plugin's version */
     snprintf(want, sizeof want, "ABI %d.%d", GR_ABI_MAJOR, GR_ABI_MINOR);
     assert_non_null(strstr(d.msg, want));   /* and this core's */
-    /* the same refusal reaches a user of the CLI, through the search path */
+    /* on the search path the file is skipped with the same words, not fatal */
     char *out;
     rc = t_cli("GRANITE_PLUGIN_PATH=" GR_TEST_PLUGIN_DIR "/fx_sdk_major_next", "plugins", &out);
     print_message("granite plugins: exit %d: %s", rc, out);
-    assert_int_equal(rc, 4);
+    assert_int_equal(rc, 0);
+    assert_non_null(strstr(out, "warning: skipped"));
     assert_non_null(strstr(out, real));
     assert_non_null(strstr(out, want));
+    assert_non_null(strstr(out, "hertz"));   /* the other plugins are still there */
     free(out);
 }
 

@@ -126,7 +126,7 @@ static void refused(t_sim *t, const unsigned char *p, size_t n, const char *expe
 {
     snapshot s = take(t->sim);
     gr_diag d = {0};
-    int rc = gr_sim_resume(t->sim, write_blob(p, n), &d);
+    int rc = gr_run_resume(t->run, write_blob(p, n), &d);
     static int shown;
     if (shown++ < 40)
         print_message("%s: %s\n", what, strrchr(d.msg, ':') ? strrchr(d.msg, ':') + 2 : d.msg);
@@ -246,7 +246,7 @@ static void real_file_loads(void **state)
     double time;
     memcpy(&n, b.p + 24, 8);
     memcpy(&time, b.p + 48, 8);
-    int rc = gr_sim_resume(t.sim, write_blob(b.p, b.n), &d);
+    int rc = gr_run_resume(t.run, write_blob(b.p, b.n), &d);
     if (rc)
         fail_msg("refused: %s", d.msg);
     print_message("loaded: t = %g s, %zu particles\n", gr_sim_time(t.sim), gr_sim_count(t.sim));

@@ -4,7 +4,7 @@
  * not written down here, so the tests follow the plugins. */
 #include "support.h"
 #include "t_scene.h"
-#include "../cli/cli.h"
+#include "../tools/granite/cli.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -157,13 +157,13 @@ static void set_rejects_bad_overrides(void **state)
 }
 
 /* the same overrides through the embedding API */
-static char *describe(const gr_sim *sim)
+static char *describe(const gr_run *run)
 {
     char *text = NULL;
     size_t len = 0;
     FILE *f = open_memstream(&text, &len);
     assert_non_null(f);
-    gr_sim_describe(sim, f);
+    gr_run_describe(run, f);
     fclose(f);
     return text;
 }
@@ -175,7 +175,7 @@ static void set_through_api(void **state)
                           "contact.rolling.clamp=false"};
     t_sim t;
     t_sim_open(&t, base_scene, sets, 3);
-    char *text = describe(t.sim);
+    char *text = describe(t.run);
     char *ab = wall_section(text, "AB");
     assert_has(text, "mu_r = 0.125 1\n");
     assert_has(text, "clamp = false 1\n");
@@ -207,15 +207,26 @@ static void expect_param_lines(const char *out, const gr_plugin *p)
         char *one = strndup(line + 1, strcspn(line + 1, "\n"));
         snprintf(part, sizeof part, "[%s]", s->unit ? s->unit : "");
         assert_has(one, part);
-        if (s->required) {
+        if (s->required & 1) {
             assert_has(one, "required");
         } else if (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT) {
             snprintf(part, sizeof part, "default %g", s->def);
             assert_has(one, part);
         }
-        if (s->min <= s->max && (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT)) {
-            snprintf(part, sizeof part, "range [%g, %g]", s->min, s->max);
-            assert_has(one, part);
+        /* in words: "[a, b]" with both bounds, ">= a" or "<= b" with one, none unbounded */
+        int lo = s->min <= s->max && s->min > -1e300, hi = s->min <= s->max && s->max < 1e300;
+        if (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT) {
+            if (lo && hi)
+                snprintf(part, sizeof part, "range %c%g, %g%c", s->required & 2 ? '(' : '[',
+                         s->min, s->max, s->required & 4 ? ')' : ']');
+            else if (lo)
+                snprintf(part, sizeof part, "range %s %g", s->required & 2 ? ">" : ">=", s->min);
+            else if (hi)
+                snprintf(part, sizeof part, "range %s %g", s->required & 4 ? "<" : "<=", s->max);
+            if (lo || hi)
+                assert_has(one, part);
+            else if (strstr(one, "range"))
+                fail_msg("unbounded parameter %s shown with a range: %s", s->name, one);
         }
         free(one);
     }
@@ -399,7 +410,7 @@ static void run_reports_loop_time(void **state)
     t_sim t;
     t_sim_run(&t, text);
     double ps = 0;
-    gr_sim_loop_time(t.sim, &wall, &cpu, &ps);
+    gr_run_loop_time(t.run, &wall, &cpu, &ps);
     assert_true(ps == 2.0 * (double)gr_sim_steps(t.sim));
     assert_true(wall > 0 && cpu > 0);
     t_sim_close(&t);

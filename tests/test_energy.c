@@ -177,7 +177,7 @@ static void gas_energy(void **state)
  * steps of gr_sim_step v = v0 + g t and x = x0 + v0 t + g t^2 / 2 to round-off, and
  * kinetic plus potential energy stays put (TOL_EXACT 1e-12 relative; measured <= 5e-14).
  * This needs the forces of the initial state for the first half-kick: a fresh simulation
- * stepped through the embedding API (no gr_sim_run, so no stage start) used to kick with
+ * stepped through the embedding API (no gr_run_execute, so no stage start) used to kick with
  * zero force first, leaving v = g (t - dt/2) for the rest of the flight (rel. error 2.5e-4
  * in v_z here; fixed in gr_sim_step). */
 #define TOL_EXACT 1e-12

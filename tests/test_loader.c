@@ -5,7 +5,7 @@
  * Each fixture in tests/fixtures/plugins/<stem>.c is built alone into
  * GR_TEST_PLUGIN_DIR/<stem>/, so a test puts exactly the modules it wants on the path. */
 #include "support.h"
-#include "../cli/cli.h"
+#include "../tools/granite/cli.h"
 
 #include <limits.h>
 #include <stdio.h>
@@ -93,11 +93,12 @@ static void good_params_reach_create(void **state)
     gr_diag d = {0};
     gr_registry *reg;
     gr_scenario *sc;
+    gr_run *run;
     gr_sim *sim;
     gr_run_options opt = {0};
     assert_int_equal(gr_registry_open(fx_dir("fx_good"), &reg, &d), GR_OK);
     assert_int_equal(gr_scenario_load("good.cfg", good_scene, NULL, 0, &sc, &d), GR_OK);
-    if (gr_sim_create(sc, reg, &opt, &sim, &d))
+    if (t_run_create(sc, reg, &opt, &run, &sim, &d))
         fail_msg("%s", d.msg);
     assert_int_equal(gr_sim_step(sim, 1, &d), GR_OK);
     const double *x = gr_sim_field(sim, GR_FIELD_POSITION, 0);
@@ -109,7 +110,7 @@ static void good_params_reach_create(void **state)
     t_close_rel("force on particle 0 (N)", f[0], -3 * 250.0 * delta, 1e-12);
     /* no law needs spin: none is allocated */
     assert_false(gr_sim_has_field(sim, GR_FIELD_OMEGA));
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     gr_registry_close(reg);
 }
@@ -202,28 +203,55 @@ static void plugin_path_lists(void **state)
 
 /* ---- refused modules --------------------------------------------------------------------- */
 
-/* stem's folder alone on the path: the CLI exits EXIT_PLUGIN, the embedding API returns
- * GR_ERR_PLUGIN and no registry, and both messages hold every part */
-static void expect_refused(const char *stem, const char *const *parts, int nparts)
+/* stem's folder alone on the path: the file is skipped, not fatal. The CLI warns naming the
+ * file and why (exit 0, the other plugins listed); the embedding API opens the registry and
+ * lists the same words among its problems; a scenario that asks for the plugin the file
+ * would have provided (law) fails with EXIT_PLUGIN and the reason. */
+static void expect_refused(const char *stem, const char *law, const char *const *parts,
+                           int nparts)
 {
     char env[PATH_MAX + 32], *out;
     snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", fx_dir(stem));
     int rc = t_cli(env, "plugins", &out);
     print_message("%s: exit %d: %s", stem, rc, out);
-    assert_int_equal(rc, EXIT_PLUGIN);
+    assert_int_equal(rc, EXIT_OK);
+    assert_has(out, "warning: skipped");
     assert_has(out, fx_file(stem));
+    assert_has(out, "hertz");
     for (int k = 0; k < nparts; k++)
         assert_has(out, parts[k]);
     free(out);
 
     gr_diag d = {0};
     gr_registry *reg = NULL;
-    assert_int_equal(gr_registry_open(fx_dir(stem), &reg, &d), GR_ERR_PLUGIN);
-    assert_null(reg);
-    assert_int_equal(d.status, GR_ERR_PLUGIN);
-    assert_has(d.msg, fx_file(stem));
+    assert_int_equal(gr_registry_open(fx_dir(stem), &reg, &d), GR_OK);
+    assert_true(gr_registry_problem_count(reg) >= 1);
+    const char *msg = gr_registry_problem(reg, 0);
+    assert_has(msg, fx_file(stem));
     for (int k = 0; k < nparts; k++)
-        assert_has(d.msg, parts[k]);
+        assert_has(msg, parts[k]);
+    gr_registry_close(reg);
+
+    /* asked for by name: refused with the file's reason */
+    char text[1024];
+    char contact[256];
+    if (strcmp(stem, "fx_state2d"))   /* a normal law, but fx_state2d's is tangential */
+        snprintf(contact, sizeof contact, "normal = { law = \"%s\"; };", law);
+    else
+        snprintf(contact, sizeof contact, "normal = { law = \"hertz\"; }; "
+                 "tangential = { law = \"%s\"; };", law);
+    snprintf(text, sizeof text, "dimension = 2;\ncontact = { %s };\n"
+             "particles = ( { generator = \"points\"; x = [0.0, 0.0]; r = [0.01]; } );\n"
+             "time = { step = 1.0e-6; duration = 1.0e-5; };\n", contact);
+    char args[PATH_MAX + 64];
+    snprintf(args, sizeof args, "check '%s'", t_write("asks.cfg", text));
+    rc = t_cli(env, args, &out);
+    print_message("asking for '%s': exit %d: %s", law, rc, out);
+    assert_int_equal(rc, EXIT_PLUGIN);
+    assert_has(out, fx_file(stem));
+    for (int k = 0; k < nparts; k++)
+        assert_has(out, parts[k]);
+    free(out);
 }
 
 static void refuses_other_major(void **state)
@@ -233,7 +261,7 @@ static void refuses_other_major(void **state)
     snprintf(plugin, sizeof plugin, "ABI %d.0", GR_ABI_MAJOR + 1);
     snprintf(core, sizeof core, "this granite has ABI %d.%d", GR_ABI_MAJOR, GR_ABI_MINOR);
     const char *parts[] = {plugin, core};
-    expect_refused("fx_abi_major", parts, 2);
+    expect_refused("fx_abi_major", "fx-abi-major", parts, 2);
 }
 
 static void refuses_newer_minor(void **state)
@@ -244,7 +272,7 @@ static void refuses_newer_minor(void **state)
     snprintf(core, sizeof core, "newer than this granite's ABI %d.%d", GR_ABI_MAJOR,
              GR_ABI_MINOR);
     const char *parts[] = {plugin, core};
-    expect_refused("fx_abi_minor", parts, 2);
+    expect_refused("fx_abi_minor", "fx-abi-minor", parts, 2);
 }
 
 /* An older minor with a shorter descriptor cannot exist while the ABI is 1.0; what can be
@@ -255,7 +283,7 @@ static void refuses_short_descriptor(void **state)
     char size[64];
     snprintf(size, sizeof size, "struct_size %zu is too small", offsetof(gr_plugin, extension));
     const char *parts[] = {size};
-    expect_refused("fx_short", parts, 1);
+    expect_refused("fx_short", "fx-short", parts, 1);
 }
 
 /* ABI 1.1: the 2D history may be smaller than the 3D one, never larger */
@@ -263,57 +291,97 @@ static void refuses_larger_2d_state(void **state)
 {
     (void)state;
     const char *parts[] = {"plugin 'fx-state2d'", "state_size_2d 16 is larger than state_size 8"};
-    expect_refused("fx_state2d", parts, 2);
+    expect_refused("fx_state2d", "fx-state2d", parts, 2);
 }
 
 static void refuses_missing_query_symbol(void **state)
 {
     (void)state;
     const char *parts[] = {"no 'gr_plugin_query' symbol"};
-    expect_refused("fx_nosym", parts, 1);
+    expect_refused("fx_nosym", "fx-nosym", parts, 1);
 }
 
 static void refuses_null_create(void **state)
 {
     (void)state;
     const char *parts[] = {"'fx-null'", "required entry 'create' is NULL"};
-    expect_refused("fx_null", parts, 2);
+    expect_refused("fx_null", "fx-null", parts, 2);
 }
 
 static void refuses_null_compute(void **state)
 {
     (void)state;
     const char *parts[] = {"'fx-nocompute'", "required entry 'compute' is NULL"};
-    expect_refused("fx_nocompute", parts, 2);
+    expect_refused("fx_nocompute", "fx-nocompute", parts, 2);
 }
 
-static void refuses_duplicate_names(void **state)
+/* Two files with a plugin of one kind and name: the first on the search path wins and the
+ * other is shadowed, which `granite plugins` and `granite check` show; the order of the
+ * folders decides, so swapping them swaps the winner. */
+static void shadowing_by_path_order(void **state)
 {
     (void)state;
-    char env[2 * PATH_MAX + 32], want[2 * PATH_MAX + 64], *out;
-    snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s:%s", fx_dir("fx_dup_a"),
-             fx_dir("fx_dup_b"));
-    int rc = t_cli(env, "plugins", &out);
-    print_message("exit %d: %s", rc, out);
-    assert_int_equal(rc, EXIT_PLUGIN);
-    snprintf(want, sizeof want, "two normal plugins are named 'fx-dup': %s and %s",
-             fx_file("fx_dup_a"), fx_file("fx_dup_b"));
-    assert_has(out, want);
-    free(out);
-
-    /* each alone is fine, so it is the pair that is refused */
-    snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", fx_dir("fx_dup_b"));
-    assert_int_equal(t_cli(env, "plugins fx-dup", &out), EXIT_OK);
-    free(out);
-
-    /* through the embedding API, one folder from the environment and one as extra_dirs */
+    for (int swap = 0; swap < 2; swap++) {
+        const char *first = swap ? "fx_dup_b" : "fx_dup_a", *second = swap ? "fx_dup_a" : "fx_dup_b";
+        char env[2 * PATH_MAX + 32], want[2 * PATH_MAX + 64], *out;
+        snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s:%s", fx_dir(first), fx_dir(second));
+        int rc = t_cli(env, "plugins fx-dup", &out);
+        print_message("exit %d: %s", rc, out);
+        assert_int_equal(rc, EXIT_OK);
+        snprintf(want, sizeof want, "file: %s\n  shadows: %s", fx_file(first), fx_file(second));
+        assert_has(out, want);
+        free(out);
+        const char *scene = "dimension = 2;\ncontact = { normal = { law = \"fx-dup\"; }; };\n"
+                            "particles = ( { generator = \"points\"; x = [0.0, 0.0]; "
+                            "r = [0.01]; } );\ntime = { step = 1.0e-6; duration = 1.0e-5; };\n";
+        char args[PATH_MAX + 64];
+        snprintf(args, sizeof args, "check '%s'", t_write("dup.cfg", scene));
+        assert_int_equal(t_cli(env, args, &out), EXIT_OK);
+        snprintf(want, sizeof want, "fx-dup 1.0  %s", fx_file(first));
+        assert_has(out, want);
+        snprintf(want, sizeof want, "shadowing  normal 'fx-dup' from %s hides %s",
+                 fx_file(first), fx_file(second));
+        assert_has(out, want);
+        free(out);
+    }
+    /* through the embedding API: extra_dirs come before GRANITE_PLUGIN_PATH */
     gr_diag d = {0};
     gr_registry *reg;
+    const char *file;
     setenv("GRANITE_PLUGIN_PATH", fx_dir("fx_dup_a"), 1);
-    assert_int_equal(gr_registry_open(fx_dir("fx_dup_b"), &reg, &d), GR_ERR_PLUGIN);
+    assert_int_equal(gr_registry_open(fx_dir("fx_dup_b"), &reg, &d), GR_OK);
     unsetenv("GRANITE_PLUGIN_PATH");
-    assert_has(d.msg, fx_file("fx_dup_a"));
-    assert_has(d.msg, fx_file("fx_dup_b"));
+    assert_non_null(gr_registry_find(reg, GR_KIND_NORMAL, "fx-dup", &file));
+    assert_string_equal(file, fx_file("fx_dup_b"));
+    gr_registry_close(reg);
+}
+
+/* A truncated shared object (the dynamic loader would map past its end and die of SIGBUS)
+ * and files that are no granite plugin at all (not ELF; ELF without the query symbol) on the
+ * path: each is reported by name and skipped; a run that does not need them succeeds. */
+static void broken_files_skipped(void **state)
+{
+    (void)state;
+    char dir[600], cmd[2 * PATH_MAX + 200], *out;
+    snprintf(dir, sizeof dir, "%s/broken", t_tmpdir());
+    snprintf(cmd, sizeof cmd, "mkdir -p '%s' && head -c 6000 '%s' > '%s/truncated.so' && "
+             "echo 'not a plugin' > '%s/text.so' && cp '%s' '%s/nosym.so'", dir,
+             fx_file("fx_good"), dir, dir, fx_file("fx_nosym"), dir);
+    assert_int_equal(system(cmd), 0);
+    char env[700], args[PATH_MAX + 100];
+    snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", dir);
+    snprintf(args, sizeof args, "run '%s' -q -o '%s/out' --set output.vtk=false", t_write(
+             "ok.cfg", "dimension = 2;\ngravity = [0.0, -9.81];\ncontact = { normal = { law = "
+             "\"hertz\"; }; };\nparticles = ( { generator = \"points\"; x = [0.0, 0.01]; "
+             "r = [0.005]; } );\ntime = { step = 1.0e-6; duration = 1.0e-4; };\n"), dir);
+    int rc = t_cli(env, args, &out);
+    print_message("exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_OK);
+    const char *files[] = {"truncated.so: cannot load: truncated", "text.so: cannot load: not "
+                           "an ELF file", "nosym.so: not a granite plugin"};
+    for (int k = 0; k < 3; k++)
+        assert_has(out, files[k]);
+    free(out);
 }
 
 int main(void)
@@ -332,7 +400,8 @@ int main(void)
         cmocka_unit_test(refuses_missing_query_symbol),
         cmocka_unit_test(refuses_null_create),
         cmocka_unit_test(refuses_null_compute),
-        cmocka_unit_test(refuses_duplicate_names),
+        cmocka_unit_test(shadowing_by_path_order),
+        cmocka_unit_test(broken_files_skipped),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -9,7 +9,7 @@
  *   own chain has friction while the pairs have none (history and spin, kept per wall).
  * - Loading coulomb and rolling a inert (mu = 0, mu_r = 0) costs spin and history but no
  *   physics: positions and velocities stay bit-identical to the frictionless scene.
- * - `granite check` (gr_sim_describe) prints the same fields and passes.
+ * - `granite check` (gr_run_describe) prints the same fields and passes.
  * - Wall totals are summed only when an output reads them: with output.walls = false and no
  *   figures the totals stay zero while the floor still holds the particles up. */
 #include "t_scene.h"
@@ -73,12 +73,12 @@ static void expect_translation(const gr_sim *sim)
     assert_non_null(gr_sim_field(sim, GR_FIELD_MASS, 0));
 }
 
-/* what gr_sim_describe (granite check) prints, in a malloc'd string */
-static char *describe(const gr_sim *sim)
+/* what gr_run_describe (granite check) prints, in a malloc'd string */
+static char *describe(const gr_run *run)
 {
     FILE *f = tmpfile();
     assert_non_null(f);
-    gr_sim_describe(sim, f);
+    gr_run_describe(run, f);
     long len = ftell(f);
     assert_true(len > 0);
     char *buf = malloc((size_t)len + 1);
@@ -125,7 +125,7 @@ static void frictionless_allocates_nothing(void **state)
     assert_true(gr_sim_contact_count(t.sim) > 0);   /* contacts, yet no history for them */
     expect_spin(t.sim, 0);
     assert_false(gr_sim_has_field(t.sim, GR_FIELD_HISTORY));
-    char *out = describe(t.sim);
+    char *out = describe(t.run);
     print_line(out, "fields");
     assert_false(line_has(out, "fields", "omega"));
     assert_false(line_has(out, "fields", "history"));
@@ -165,7 +165,7 @@ static void laws_bring_their_fields(void **state)
         expect_translation(t.sim);
         expect_spin(t.sim, c->spin);
         assert_int_equal(gr_sim_has_field(t.sim, GR_FIELD_HISTORY) != 0, c->history);
-        char *out = describe(t.sim);
+        char *out = describe(t.run);
         assert_int_equal(line_has(out, "fields", "omega[1] torque[1]"), c->spin);
         assert_int_equal(line_has(out, "fields", "history"), c->history);
         assert_int_equal(line_has(out, "passes", "spin-integration"), c->spin);
@@ -194,7 +194,7 @@ static void spin_in_3d(void **state)
     expect_translation(t.sim);
     expect_spin(t.sim, 1);
     assert_true(gr_sim_has_field(t.sim, GR_FIELD_HISTORY));
-    char *out = describe(t.sim);
+    char *out = describe(t.run);
     assert_true(line_has(out, "fields", "history[32 B/contact]"));   /* the 3-vector spring */
     free(out);
     t_sim_close(&t);
@@ -243,15 +243,16 @@ static gr_wall_stats run_to_folder(const char *walls_out, double *ysum)
     gr_diag d = {0};
     gr_registry *reg = NULL;
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
     gr_run_options opt = {.out_dir = t_tmpdir()};
     int rc = gr_registry_open(NULL, &reg, &d);
     if (!rc)
         rc = gr_scenario_load("needs.cfg", text, NULL, 0, &sc, &d);
     if (!rc)
-        rc = gr_sim_create(sc, reg, &opt, &sim, &d);
+        rc = t_run_create(sc, reg, &opt, &run, &sim, &d);
     if (!rc)
-        rc = gr_sim_run(sim, &d);
+        rc = gr_run_execute(run, &d);
     free(text);
     if (rc)
         fail_msg("run failed: %s", d.msg);
@@ -261,7 +262,7 @@ static gr_wall_stats run_to_folder(const char *walls_out, double *ysum)
     *ysum = 0;
     for (size_t i = 0; i < gr_sim_count(sim); i++)
         *ysum += y[i];
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     gr_registry_close(reg);
     return st;
@@ -284,7 +285,7 @@ static void wall_totals_only_when_asked(void **state)
     t_sim t;
     t_sim_open(&t, text, NULL, 0);
     free(text);
-    char *out = describe(t.sim);
+    char *out = describe(t.run);
     print_line(out, "passes");
     assert_false(line_has(out, "passes", "wall-measurement"));
     free(out);

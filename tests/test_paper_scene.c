@@ -8,9 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define SMALL GR_SOURCE_DIR "/scenarios/belt_vortex_small.cfg"
+#define SMALL GR_SOURCE_DIR "/studies/belt_vortex/scenarios/belt_vortex_small.cfg"
 /* short loading, fewer samples: seconds of CPU */
-#define SETS "--set stages.[1].duration=0.3 --set output.every=0.03 --set output.picture_size=[640,360] "
+#define SETS "--set stages.[1].duration=0.3 --set output.every=0.03 --set study.picture_size=[640,360] "
 
 static void png_size(const char *path, unsigned *w, unsigned *h)
 {
@@ -132,14 +132,14 @@ static void default_is_paper_scene(void **state)
 {
     (void)state;
     char *out;
-    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/scenarios/belt_vortex.cfg", &out), 0);
+    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/studies/belt_vortex/scenarios/belt_vortex.cfg", &out), 0);
     assert_non_null(strstr(out, "belt"));
     assert_non_null(strstr(out, "packing"));
     free(out);
-    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/scenarios/belt_vortex_psi0.cfg", &out),
+    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/studies/belt_vortex/scenarios/belt_vortex_psi0.cfg", &out),
                      0);
     free(out);
-    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/scenarios/lab_container.cfg", &out),
+    assert_int_equal(t_cli(NULL, "check " GR_SOURCE_DIR "/studies/belt_vortex/scenarios/lab_container.cfg", &out),
                      0);
     assert_non_null(strstr(out, "rough-floor"));
     free(out);

@@ -4,7 +4,7 @@
  * thread to round-off; so do four threads on this 2-core machine, where workers are
  * preempted and the chunks each one takes differ from run to run; fixed walls asked only about their candidates (particles within a
  * skin at the last neighbour build) give exactly the result of asking about every particle
- * every step (GRANITE_WALL_FULL_SCAN). The scene: 5400 grains on a lattice with a little
+ * every step (gr_run_options.wall_full_scan). The scene: 5400 grains on a lattice with a little
  * room, dropped onto a moving belt between two walls, with friction and rolling resistance,
  * so that many neighbour lists are rebuilt while contacts form and slide. */
 #include "support.h"
@@ -55,10 +55,14 @@ typedef struct state {
     double *x, *v;
 } state;
 
+/* gr_run_options.wall_full_scan for the next runs (the candidates test) */
+static int full_scan;
+
 static state run_scene(const char *text, int dim, int threads, long steps)
 {
     t_sim t;
-    t_sim_open_threads(&t, text, threads);
+    gr_run_options opt = {.threads = threads, .wall_full_scan = full_scan};
+    t_sim_open_opt(&t, text, &opt);
     t_step(t.sim, steps);
     state s = {.n = gr_sim_count(t.sim), .dim = dim};
     s.x = malloc((size_t)dim * s.n * sizeof(double));
@@ -190,7 +194,7 @@ static void threads_after_removal(void **st)
     for (int k = 0; k < 2; k++) {
         t_sim_open_threads(&t, text, k + 1);
         gr_diag d = {0};
-        if (gr_sim_run(t.sim, &d))
+        if (gr_run_execute(t.run, &d))
             fail_msg("run failed: %s", d.msg);
         s[k].n = gr_sim_count(t.sim);
         s[k].dim = 2;
@@ -221,9 +225,9 @@ static void wall_candidates_exact(void **st)
 {
     (void)st;
     state a = run(1);
-    setenv("GRANITE_WALL_FULL_SCAN", "1", 1);
+    full_scan = 1;
     state b = run(1);
-    unsetenv("GRANITE_WALL_FULL_SCAN");
+    full_scan = 0;
     same_bits(&a, &b, "candidates against a full scan of every wall");
     state_free(&a);
     state_free(&b);

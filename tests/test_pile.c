@@ -221,19 +221,20 @@ static double run_pile(const pile_case *pc)
     scene_text(pc, text, sizeof text);
     gr_registry *reg;
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
     gr_diag d = {0};
     settle_track st = {.since = NAN};
     gr_run_options opt = {.on_step = on_step, .user = &st};
     if (gr_registry_open(NULL, &reg, &d) || gr_scenario_load("pile.cfg", text, NULL, 0, &sc, &d) ||
-        gr_sim_create(sc, reg, &opt, &sim, &d))
+        t_run_create(sc, reg, &opt, &run, &sim, &d))
         fail_msg("pile scene: %s", d.msg);
     size_t n = gr_sim_count(sim);
     double mgd = mean(gr_sim_field(sim, GR_FIELD_MASS, 0), n) * G * 2.0 *
                  mean(gr_sim_field(sim, GR_FIELD_RADIUS, 0), n);
     st.threshold = REST * mgd;
     double t0 = now();
-    if (gr_sim_run(sim, &d))
+    if (gr_run_execute(run, &d))
         fail_msg("%dD model %s mu_r = %g: run failed: %s", pc->dim, pc->law, pc->mu_r, d.msg);
     double wall = now() - t0, t_rest = gr_sim_time(sim);
     long steps = gr_sim_steps(sim);
@@ -247,7 +248,7 @@ static double run_pile(const pile_case *pc)
                   "translational KE per grain peaks at %.2g m g d\n", pc->dim, pc->law,
                   pc->mu_r, n, t_rest, steps, wall, st.since, ke, ket, angle, AFTER,
                   after);
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     gr_registry_close(reg);
     if (!(t_rest < DURATION - 1e-3 && ket < REST))

@@ -3,7 +3,7 @@
  * non-zero. Each case changes one line of a valid base scene, so the line the message must
  * name is known by construction. */
 #include "support.h"
-#include "../cli/cli.h"
+#include "../tools/granite/cli.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -160,6 +160,7 @@ static void unknown_plugin_lists_names_of_its_kind(void **state)
     };
     gr_diag d = {0};
     gr_registry *reg;
+    char names[1024];
     assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
     for (size_t k = 0; k < sizeof laws / sizeof *laws; k++) {
         char path[1024], want[4096], *out;
@@ -168,12 +169,12 @@ static void unknown_plugin_lists_names_of_its_kind(void **state)
         assert_int_equal(rc, EXIT_INPUT);
         snprintf(want, sizeof want, "%s:%d: unknown %s plugin '%s' (available: %s)", path,
                  laws[k].line + 1, gr_kind_name(laws[k].kind), laws[k].law,
-                 gr_registry_names(reg, laws[k].kind));
+                 gr_registry_names(reg, laws[k].kind, names, sizeof names));
         assert_has(out, want);
         free(out);
     }
     /* "hertz" exists, but as a normal law: the rolling list must not offer it */
-    assert_null(strstr(gr_registry_names(reg, GR_KIND_ROLLING), "hertz"));
+    assert_null(strstr(gr_registry_names(reg, GR_KIND_ROLLING, names, sizeof names), "hertz"));
     gr_registry_close(reg);
 }
 

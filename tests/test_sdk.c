@@ -252,13 +252,16 @@ static void installed_cli_runs_template(void)
     free(sh_ok("installed granite run", "cd / && GRANITE_PLUGIN_PATH='%s' '%s/bin/granite' "
                "run '%s' -q -o '%s' --set output.figures=false", b, p, cfg, at("out")));
     must_exist(at("out/walls.csv"));
-    /* the pkg-config build is the same plugin: on the path together they clash by name */
-    int rc = sh(&out, "GRANITE_PLUGIN_PATH='%s:%s' '%s/bin/granite' check '%s'", b, at("mk"),
-                p, cfg);
+    /* the pkg-config build is the same plugin: on the path together the first one wins,
+     * and check says which it hides */
+    char mk[PATH_MAX], both[3 * PATH_MAX];
+    assert_non_null(realpath(at("mk"), mk));
+    int rc = sh(&out, "GRANITE_PLUGIN_PATH='%s:%s' '%s/bin/granite' check '%s'", b, mk, p, cfg);
     print_message("both builds on the path: exit %d: %s", rc, out);
-    assert_int_equal(rc, 4);
-    must_contain("duplicate plugin names", out,
-                 "two normal plugins are named 'template-spring'");
+    assert_int_equal(rc, 0);
+    snprintf(both, sizeof both, "shadowing  normal 'template-spring' from %s/template_spring.so "
+             "hides %s/template_spring.so", b, mk);
+    must_contain("the precedence of duplicate names", out, both);
     free(out);
 }
 

@@ -519,7 +519,6 @@ int main(int argc, char **argv)
     snprintf(cpath, sizeof cpath, "%s/collisions.csv", o.out);
     snprintf(spath, sizeof spath, "%s/scene.csv", o.out);
     if (!plot_only) {
-        setenv("GRANITE_NO_CACHE", "1", 1);   /* every packing made here, none reused */
         gr_diag d = {0};
         gr_registry *reg = NULL;
         if (gr_registry_open(NULL, &reg, &d)) {

@@ -125,17 +125,18 @@ static int collide(gr_registry *reg, const collide_cfg *c, double v, int reps, i
         gr_diag d = {0};
         char *text = scene_text(c, v);
         gr_scenario *sc = NULL;
+        gr_run *run = NULL;
         gr_sim *sim = NULL;
         gr_run_options ro = {.threads = 1};
         int rc = text ? gr_scenario_load("collision.cfg", text, NULL, 0, &sc, &d) : GR_ERR_NOMEM;
         free(text);
-        if (!rc)
-            rc = gr_sim_create(sc, reg, &ro, &sim, &d);
+        if (!rc && !(rc = gr_run_create(sc, reg, &ro, &run, &d)))
+            sim = gr_run_sim(run);
         double c0 = acc_cpu_s();
         if (!rc)
             rc = watch(sim, v, m, &d);
         cpu[k] = acc_cpu_s() - c0;
-        gr_sim_destroy(sim);
+        gr_run_destroy(run);
         gr_scenario_free(sc);
         if (rc) {
             fprintf(stderr, "bench_accuracy: collision E=%g fraction=%g %s %s: %s\n", c->E,

@@ -186,11 +186,14 @@ static FILE *run_log(const acc_opts *o)
 }
 
 static int open_sim(const acc_opts *o, gr_registry *reg, const sets *s, gr_run_options *ro,
-                    gr_scenario **sc, gr_sim **sim, gr_diag *d)
+                    gr_scenario **sc, gr_run **run, gr_sim **sim, gr_diag *d)
 {
     ro->log = run_log(o);
     int rc = gr_scenario_load(o->scenario, NULL, s->p, s->n, sc, d);
-    return rc ? rc : gr_sim_create(*sc, reg, ro, sim, d);
+    if (!rc)
+        rc = gr_run_create(*sc, reg, ro, run, d);
+    *sim = rc ? NULL : gr_run_sim(*run);
+    return rc;
 }
 
 static int run_variant(const acc_opts *o, gr_registry *reg, const variant *v,
@@ -204,13 +207,14 @@ static int run_variant(const acc_opts *o, gr_registry *reg, const variant *v,
     gr_run_options ro = {.threads = 1, .on_step = on_step, .user = &sm};
     gr_diag d = {0};
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
-    int rc = open_sim(o, reg, &s, &ro, &sc, &sim, &d);
+    int rc = open_sim(o, reg, &s, &ro, &sc, &run, &sim, &d);
     if (!rc)
         rc = find_walls(sim, sm.widx, &d);
     double c0 = acc_cpu_s();
     if (!rc)
-        rc = gr_sim_run(sim, &d);
+        rc = gr_run_execute(run, &d);
     res->cpu = acc_cpu_s() - c0;
     if (!rc) {
         res->steps = (double)gr_sim_steps(sim);
@@ -226,7 +230,7 @@ static int run_variant(const acc_opts *o, gr_registry *reg, const variant *v,
     } else {
         fprintf(stderr, "bench_accuracy: scene %s %s: %s\n", v->knob, v->label, d.msg);
     }
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     return rc;
 }
@@ -243,11 +247,12 @@ static int make_packing(const acc_opts *o, gr_registry *reg, const char *path, d
     gr_run_options ro = {.threads = 1};
     gr_diag d = {0};
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
     double c0 = acc_cpu_s();
-    int rc = open_sim(o, reg, &s, &ro, &sc, &sim, &d);
+    int rc = open_sim(o, reg, &s, &ro, &sc, &run, &sim, &d);
     if (!rc)
-        rc = gr_sim_run(sim, &d);
+        rc = gr_run_execute(run, &d);
     FILE *f = rc ? NULL : fopen(path, "w");
     if (!rc && !f)
         rc = gr_diag_set(&d, GR_ERR_IO, "cannot write %s", path);
@@ -271,7 +276,7 @@ static int make_packing(const acc_opts *o, gr_registry *reg, const char *path, d
     } else {
         fprintf(stderr, "bench_accuracy: packing: %s\n", d.msg);
     }
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     return rc;
 }
@@ -416,15 +421,16 @@ static double time_steps(const acc_opts *o, gr_registry *reg, const variant *v,
     gr_run_options ro = {.threads = 1};
     gr_diag d = {0};
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
     double cpu = NAN;
-    int rc = open_sim(o, reg, &s, &ro, &sc, &sim, &d);
+    int rc = open_sim(o, reg, &s, &ro, &sc, &run, &sim, &d);
     if (!rc)
         rc = gr_sim_step(sim, warm, &d);
     double c0 = acc_cpu_s();
     if (!rc && !(rc = gr_sim_step(sim, steps, &d)))
         cpu = (acc_cpu_s() - c0) / (double)steps;
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     return cpu;
 }

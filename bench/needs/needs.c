@@ -76,12 +76,13 @@ static int run_one(gr_registry *reg, const variant *v, const opts *o, sample *ou
     gr_diag d = {0};
     char *text = scene_text(v, o->particles);
     gr_scenario *sc = NULL;
+    gr_run *run = NULL;
     gr_sim *sim = NULL;
     gr_run_options ro = {.threads = 1};
     int rc = text ? gr_scenario_load("needs.cfg", text, NULL, 0, &sc, &d) : GR_ERR_NOMEM;
     free(text);
-    if (!rc)
-        rc = gr_sim_create(sc, reg, &ro, &sim, &d);
+    if (!rc && !(rc = gr_run_create(sc, reg, &ro, &run, &d)))
+        sim = gr_run_sim(run);
     if (!rc)
         rc = gr_sim_step(sim, o->warmup, &d);
     double c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID), w0 = clock_s(CLOCK_MONOTONIC);
@@ -103,7 +104,7 @@ static int run_one(gr_registry *reg, const variant *v, const opts *o, sample *ou
                 out->checksum += x[i];
         }
     }
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     return rc;
 }

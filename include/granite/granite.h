@@ -1,10 +1,18 @@
-/* granite embedding API: load a scenario, build a simulation, step it, read its state.
- * Every function that can fail returns a gr_status and fills a gr_diag; none exits. */
+/* granite's public API: plugins (the registry), scenarios, a run a scenario composes
+ * (stages, outputs, checkpoints, observers), the simulation it steps (fields, energies,
+ * wall totals), and generic observables. Every function that can fail returns a gr_status
+ * and fills a gr_diag; none exits, none prints except to the log a run is given.
+ *
+ * Layers (docs/architecture.md): gr_sim is the engine (src/engine), gr_registry the plugin
+ * host (src/host), gr_scenario and gr_run the scene (src/scene), gr_observe_* the generic
+ * observables (src/observe). libgranite exports exactly the functions declared here and in
+ * plugin.h's inline helpers' companions; everything else is hidden. */
 #ifndef GRANITE_GRANITE_H
 #define GRANITE_GRANITE_H
 
 #include <granite/plugin.h>
 #include <signal.h>
+#include <stdio.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -12,26 +20,44 @@ extern "C" {
 
 #define GRANITE_VERSION "0.1.0"
 
+#if defined(_WIN32)
+#define GR_API __declspec(dllexport)
+#else
+#define GR_API __attribute__((visibility("default")))
+#endif
+
 typedef struct gr_registry gr_registry;
 typedef struct gr_scenario gr_scenario;
 typedef struct gr_sim gr_sim;
+typedef struct gr_run gr_run;
 
-/* ---- plugins ---- */
-/* Scan the default search path (build tree or install prefix, then GRANITE_PLUGIN_PATH and
- * LTDL_LIBRARY_PATH) plus extra_dirs (colon-separated, may be NULL) and index the plugins. */
-int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d);
-void gr_registry_close(gr_registry *reg);
-size_t gr_registry_count(const gr_registry *reg);
-const gr_plugin *gr_registry_plugin(const gr_registry *reg, size_t k, const char **file);
-const gr_plugin *gr_registry_find(const gr_registry *reg, gr_kind kind, const char *name,
-                                  const char **file);
-/* "a, b, c": the names of one kind, for error messages (static buffer owned by reg) */
-const char *gr_registry_names(gr_registry *reg, gr_kind kind);
-const char *gr_kind_name(gr_kind kind);
-int gr_kind_parse(const char *s, gr_kind *out);
-/* A registry holding only the plugins of one file (no search path), validated like a scan:
- * ABI version, struct_size, required entries. For tools that test a plugin (plugin-check). */
-int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d);
+/* ---- plugins ---------------------------------------------------------------------------
+ * The search path, in order of precedence (the first plugin of a kind and name wins, later
+ * ones are shadowed): extra_dirs (colon-separated, may be NULL), GRANITE_PLUGIN_PATH,
+ * LTDL_LIBRARY_PATH, then the bundled plugins (build tree or install prefix). These two
+ * variables are the only environment the library reads. A file that cannot be used is
+ * skipped and listed among the problems; only running out of memory fails the open. After
+ * the open a registry is read-only and may be shared between threads. */
+GR_API int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d);
+GR_API void gr_registry_close(gr_registry *reg);
+GR_API size_t gr_registry_count(const gr_registry *reg);
+GR_API const gr_plugin *gr_registry_plugin(const gr_registry *reg, size_t k, const char **file);
+/* the files whose plugin of the same kind and name entry k shadows, or NULL */
+GR_API const char *gr_registry_shadows(const gr_registry *reg, size_t k);
+GR_API const gr_plugin *gr_registry_find(const gr_registry *reg, gr_kind kind,
+                                         const char *name, const char **file);
+/* the files (or descriptors) skipped, each message naming the file and why */
+GR_API size_t gr_registry_problem_count(const gr_registry *reg);
+GR_API const char *gr_registry_problem(const gr_registry *reg, size_t k);
+/* "a, b, c": the names of one kind, into buf */
+GR_API const char *gr_registry_names(const gr_registry *reg, gr_kind kind, char *buf, size_t n);
+GR_API const char *gr_kind_name(gr_kind kind);
+GR_API int gr_kind_parse(const char *s, gr_kind *out);
+/* A registry holding only the plugins of one file (no search path), through the same
+ * checks as a scan; any problem with the file fails it. For tools that test a plugin. */
+GR_API int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d);
+/* a parameter's range in words: "> 0", "[0, 1]", ">= 0", "any" (into buf) */
+GR_API const char *gr_param_range_text(const gr_param_spec *s, char *buf, size_t n);
 
 /* One plugin instance outside a simulation. params is the body of a scenario slot group
  * without the law ("k_n = 2e5; e = 0.3;", may be NULL), parsed against desc->params exactly
@@ -40,50 +66,22 @@ int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d);
  * its spec, v and n are ignored. NULL ctx: 3D, no materials, exponent 1.5. The instance
  * owns the parsed values; gr_instance_self is what the plugin's create returned. */
 typedef struct gr_instance gr_instance;
-int gr_plugin_instantiate(const gr_plugin *desc, const char *params, const gr_params *ctx,
-                          gr_instance **out, gr_diag *d);
-void *gr_instance_self(const gr_instance *in);
-void gr_instance_destroy(gr_instance *in);
+GR_API int gr_plugin_instantiate(const gr_plugin *desc, const char *params,
+                                 const gr_params *ctx, gr_instance **out, gr_diag *d);
+GR_API void *gr_instance_self(const gr_instance *in);
+GR_API void gr_instance_destroy(gr_instance *in);
 
-/* ---- scenarios ---- */
+/* ---- scenarios ------------------------------------------------------------------------- */
 /* path names the file for messages; text, when non-NULL, is parsed instead of reading path.
  * sets are "key.path=value" overrides applied before validation. */
-int gr_scenario_load(const char *path, const char *text, const char *const *sets, int nsets,
-                     gr_scenario **out, gr_diag *d);
-void gr_scenario_free(gr_scenario *sc);
+GR_API int gr_scenario_load(const char *path, const char *text, const char *const *sets,
+                            int nsets, gr_scenario **out, gr_diag *d);
+GR_API void gr_scenario_free(gr_scenario *sc);
+GR_API const char *gr_scenario_path(const gr_scenario *sc);
 
-/* ---- simulation ---- */
-typedef struct gr_run_options {
-    const char *out_dir;      /* NULL: no files written */
-    int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
-    int force;                /* run even when the time step is far above the critical one */
-    FILE *log;                /* where warnings and progress go (stderr if NULL) */
-    int threads;              /* worker threads; 0: GRANITE_THREADS or OpenMP's default */
-    /* called by gr_sim_run after every step (NULL: none), so a caller can record
-     * observables over the whole run while the core keeps the stage logic (granite ab) */
-    void (*on_step)(const gr_sim *sim, void *user);
-    void *user;
-    /* NULL, or a flag a signal handler sets (to the signal's number): gr_sim_run finishes
-     * the step, writes out_dir/checkpoint.ckpt and returns GR_ERR_INTERRUPTED */
-    volatile sig_atomic_t *stop;
-} gr_run_options;
-
-int gr_sim_create(gr_scenario *sc, gr_registry *reg, const gr_run_options *opt, gr_sim **out,
-                  gr_diag *d);
-void gr_sim_destroy(gr_sim *sim);
-/* run every stage to its end (or, after gr_sim_resume, from where the checkpoint was
- * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every
- * seconds of simulated time (default a tenth of each stage), at the end, and on *stop. */
-int gr_sim_run(gr_sim *sim, gr_diag *d);
-/* load a checkpoint gr_sim_run wrote for this scenario; the next gr_sim_run continues it
- * (walls.csv appended from where the checkpoint left it, frame numbering continued) and
- * gives the same result, bit for bit, as the run that was never stopped (same threads).
- * A truncated, corrupt or foreign file is refused and the simulation left untouched. */
-int gr_sim_resume(gr_sim *sim, const char *path, gr_diag *d);
-/* advance nsteps steps of the current stage */
-int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d);
-/* write the plugin chain, fields and passes to f (what `granite check` prints) */
-void gr_sim_describe(const gr_sim *sim, FILE *f);
+/* ---- the simulation (the engine) -------------------------------------------------------- */
+/* advance nsteps steps */
+GR_API int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d);
 
 /* fields a scene may or may not allocate */
 typedef enum gr_field {
@@ -91,27 +89,32 @@ typedef enum gr_field {
     GR_FIELD_HISTORY, GR_FIELD_RADIUS, GR_FIELD_MASS, GR_FIELD_COUNT
 } gr_field;
 /* nonzero when the simulation allocated that field */
-int gr_sim_has_field(const gr_sim *sim, gr_field f);
-size_t gr_sim_count(const gr_sim *sim);
-int gr_sim_dim(const gr_sim *sim);
-double gr_sim_time(const gr_sim *sim);
-double gr_sim_dt(const gr_sim *sim);
-long gr_sim_steps(const gr_sim *sim);
-/* time spent in gr_sim_run's stepping loops so far (outputs and checkpoints written inside
- * the loop included, set-up excluded): wall and CPU seconds (CPU of all threads), and the
- * particle-steps taken in them */
-void gr_sim_loop_time(const gr_sim *sim, double *wall, double *cpu, double *psteps);
+GR_API int gr_sim_has_field(const gr_sim *sim, gr_field f);
+GR_API size_t gr_sim_count(const gr_sim *sim);
+GR_API int gr_sim_dim(const gr_sim *sim);
+GR_API double gr_sim_time(const gr_sim *sim);
+GR_API double gr_sim_dt(const gr_sim *sim);
+GR_API long gr_sim_steps(const gr_sim *sim);
+/* gravity (3 components, z 0 in 2D) and the floor level wall heights are measured from */
+GR_API void gr_sim_gravity(const gr_sim *sim, double g[3]);
+GR_API double gr_sim_floor_level(const gr_sim *sim);
 /* neighbour list work: how often the list was built (since the run began, a resume
  * included), and on how many steps since this simulation was created or resumed every
  * position was compared with its reference at the last build (on the others a bound on
  * the displacements showed that none could have moved half the skin) */
-void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks);
-/* component axis of a field (NULL when not allocated); OMEGA/TORQUE in 2D: axis 2 only */
-const double *gr_sim_field(const gr_sim *sim, gr_field f, int axis);
-double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
-double gr_sim_kinetic_energy(const gr_sim *sim);
-double gr_sim_potential_energy(const gr_sim *sim);   /* gravity only */
-size_t gr_sim_contact_count(const gr_sim *sim);
+GR_API void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks);
+/* component axis of a field (NULL when not allocated); OMEGA/TORQUE in 2D: axis 2 only.
+ * The pointers are the engine's own arrays (no copy), valid until particles are added or
+ * removed; a write through the _mut form is what the next step sees. */
+GR_API const double *gr_sim_field(const gr_sim *sim, gr_field f, int axis);
+GR_API double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
+/* per particle: its id (stable across reordering), material index, colour layer */
+GR_API const int32_t *gr_sim_ids(const gr_sim *sim);
+GR_API const int32_t *gr_sim_materials(const gr_sim *sim);
+GR_API int32_t *gr_sim_layers(gr_sim *sim);
+GR_API double gr_sim_kinetic_energy(const gr_sim *sim);
+GR_API double gr_sim_potential_energy(const gr_sim *sim);   /* gravity only */
+GR_API size_t gr_sim_contact_count(const gr_sim *sim);
 
 /* boundaries: totals of the last force evaluation */
 typedef struct gr_wall_stats {
@@ -121,12 +124,129 @@ typedef struct gr_wall_stats {
     double fn, ft;            /* sum f.n and sum f.t (n into the material, t the wall tangent) */
     double torque;            /* about the scenario's moment point (z component) */
     double height;            /* h': highest contact above the floor level */
-    double sigma_n, tau;      /* the paper's stresses */
+    double sigma_n, tau;      /* fn and ft over the measure length (or h') */
     long escaped;             /* particles deleted so far after tunnelling through this wall
                                * (boundary.escape = "delete"), whole run */
 } gr_wall_stats;
-int gr_sim_wall_count(const gr_sim *sim);
-int gr_sim_wall_stats(const gr_sim *sim, int w, gr_wall_stats *out);
+GR_API int gr_sim_wall_count(const gr_sim *sim);
+GR_API int gr_sim_wall_stats(const gr_sim *sim, int w, gr_wall_stats *out);
+/* the boundary's measure length (m); 0: the stresses use h' */
+GR_API double gr_sim_wall_measure_length(const gr_sim *sim, int w);
+
+/* ---- runs: a scenario's stages, outputs, checkpoints and observers ---------------------- */
+
+/* An observer follows a run through callbacks (each may be NULL): a stage begins (resumed:
+ * re-entered from a checkpoint), an output instant passes, a stage ends (before its
+ * deletions and colouring). It returns a status; a failure stops the run. end_tick: nonzero
+ * when the observer wants a stage's end to be an output instant. A study (studies/) is an
+ * observer the scenario names in its `study` group. */
+typedef struct gr_observer {
+    const char *name;
+    int (*stage_begin)(void *self, gr_run *run, int stage, int resumed, gr_diag *d);
+    int (*tick)(void *self, gr_run *run, gr_diag *d);
+    int (*stage_end)(void *self, gr_run *run, int stage, gr_diag *d);
+    int (*end_tick)(void *self, int stage);
+    void (*destroy)(void *self);
+    int needs_wall_totals;    /* wall totals are summed for it even without walls.csv */
+} gr_observer;
+
+/* A study: a named observer with parameters, which a scenario selects with
+ * study = { name = "NAME"; ...its parameters... }; parsed against params like a plugin's. */
+typedef struct gr_study {
+    const char *name;
+    const char *summary;
+    const gr_param_spec *params;   /* NULL-name terminated; may be NULL */
+    int (*create)(const gr_params *p, gr_run *run, void **self, gr_diag *d);
+    const gr_observer *observer;
+} gr_study;
+
+typedef struct gr_run_options {
+    const char *out_dir;      /* NULL: no files written */
+    int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
+    int force;                /* run even when the time step is far above the critical one */
+    FILE *log;                /* where warnings and progress go (stderr if NULL) */
+    int threads;              /* worker threads; 0: the cores this process may use */
+    /* called after every step of gr_run_execute (NULL: none), so a caller can record
+     * observables over the whole run while the run keeps the stage logic (granite ab) */
+    void (*on_step)(const gr_sim *sim, void *user);
+    void *user;
+    /* NULL, or a flag a signal handler sets (to the signal's number): gr_run_execute
+     * finishes the step, writes out_dir/checkpoint.ckpt and returns GR_ERR_INTERRUPTED */
+    volatile sig_atomic_t *stop;
+    /* the settled-packing cache's folder (stages with cache = true save their state there);
+     * NULL: no cache. cache_refresh: pack again even when a saved packing exists */
+    const char *cache_dir;
+    int cache_refresh;
+    /* the studies a scenario may name */
+    const gr_study *const *studies;
+    int nstudies;
+    int wall_full_scan;       /* diagnosis: fixed walls see every particle every step */
+} gr_run_options;
+
+GR_API int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
+                         gr_run **out, gr_diag *d);
+GR_API void gr_run_destroy(gr_run *run);
+GR_API gr_sim *gr_run_sim(gr_run *run);
+/* Runs every stage to its end (or, after gr_run_resume, from where the checkpoint was
+ * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every
+ * seconds of simulated time (default a tenth of each stage), at the end, and on *stop. */
+GR_API int gr_run_execute(gr_run *run, gr_diag *d);
+/* load a checkpoint gr_run_execute wrote for this scenario; the next gr_run_execute
+ * continues it (walls.csv appended from where the checkpoint left it, frame numbering
+ * continued) and gives the same result, bit for bit, as the run that was never stopped
+ * (same threads). A truncated, corrupt or foreign file is refused and the run left
+ * untouched. */
+GR_API int gr_run_resume(gr_run *run, const char *path, gr_diag *d);
+/* the plugin chain, fields and passes (what `granite check` prints) */
+GR_API void gr_run_describe(const gr_run *run, FILE *f);
+/* time spent in the stepping loops so far (outputs and checkpoints written inside the loop
+ * included, set-up excluded): wall and CPU seconds (CPU of all threads), and the
+ * particle-steps taken in them */
+GR_API void gr_run_loop_time(const gr_run *run, double *wall, double *cpu, double *psteps);
+/* adds an observer; the run destroys self with ops->destroy when it is destroyed */
+GR_API int gr_run_observe(gr_run *run, const gr_observer *ops, void *self, gr_diag *d);
+/* what an observer may ask of the run it follows */
+GR_API const gr_scenario *gr_run_scenario(const gr_run *run);
+GR_API const char *gr_run_title(const gr_run *run);      /* the scenario's title or path */
+GR_API const char *gr_run_out_dir(const gr_run *run);    /* NULL: no files */
+GR_API FILE *gr_run_log(const gr_run *run);
+GR_API int gr_run_stage_count(const gr_run *run);
+GR_API const char *gr_run_stage_name(const gr_run *run, int k);
+GR_API double gr_run_stage_duration(const gr_run *run, int k);
+GR_API double gr_run_stage_start(const gr_run *run);     /* simulated time the stage began */
+
+/* ---- generic observables (src/observe) -------------------------------------------------- */
+
+/* mean of x[a..b) (NaN when empty) */
+GR_API double gr_observe_mean(const double *x, int a, int b);
+/* translational kinetic energy (no spin) */
+GR_API double gr_observe_translational_ke(const gr_sim *sim);
+/* the mean particle's m g d, the scale of a settle threshold (J) */
+GR_API double gr_observe_settle_scale(const gr_sim *sim, double g);
+/* Angle of repose (deg) of a heap on a floor: the top of the highest particle in radial
+ * bins of one mean diameter about the median centre (2D: |x - x_c|; 3D: the horizontal
+ * distance), from the lowest particle's bottom, fitted by least squares between 20 % and
+ * 80 % of the heap's height. up: the vertical axis. NaN when there is no heap to fit. */
+GR_API double gr_observe_repose_angle(const gr_sim *sim, int up);
+
+/* A velocity field on a regular grid of a 2D box, sampled at instants and analysed over a
+ * window of them: the mean field, its stream function (u = dpsi/dy, integrated from the
+ * box's floor), circulation, the vortex centre (stream-function extremum), and the mean
+ * strain rate inside and outside a core (the closed streamline at core_level of the
+ * extremum). */
+typedef struct gr_flow_field gr_flow_field;
+typedef struct gr_vortex {
+    int valid;
+    int sense;                /* +1 counter-clockwise, -1 clockwise */
+    double cx, cy, psi_max, circulation, d_in, d_out;
+} gr_vortex;
+/* box: x0, y0, x1, y1; cell: the cell size (m) */
+GR_API int gr_flow_field_new(const double box[4], double cell, gr_flow_field **out,
+                             gr_diag *d);
+GR_API int gr_flow_field_sample(gr_flow_field *ff, const gr_sim *sim, gr_diag *d);
+GR_API int gr_flow_field_samples(const gr_flow_field *ff);
+GR_API gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, double core_level);
+GR_API void gr_flow_field_free(gr_flow_field *ff);
 
 #ifdef __cplusplus
 }

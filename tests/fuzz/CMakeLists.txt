@@ -4,8 +4,6 @@
 # test tests/test_fuzz_regressions.c.
 foreach(name scenario csv checkpoint)
   add_executable(fuzz_${name} fuzz_${name}.c)
-  target_link_libraries(fuzz_${name} PRIVATE granite ${MATH_LIB})
-  target_include_directories(fuzz_${name} PRIVATE ${CONFIG_INCLUDE})
+  target_link_libraries(fuzz_${name} PRIVATE granite_internal ${MATH_LIB})
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-  add_dependencies(fuzz_${name} granite)
 endforeach()

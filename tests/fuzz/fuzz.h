@@ -1,10 +1,11 @@
 /* Shared by the fuzz harnesses (tests/fuzz/fuzz_*.c) and by the regression test that
  * replays their inputs without libFuzzer (tests/test_fuzz_regressions.c, which includes the
- * harness sources with GR_FUZZ_NO_MAIN). White-box: the harnesses see core/internal.h. */
+ * harness sources with GR_FUZZ_NO_MAIN). White-box: the harnesses see the scene layer's
+ * header (src/scene/scene.h) and link the static library with every symbol. */
 #ifndef GR_FUZZ_H
 #define GR_FUZZ_H
 
-#include "../../core/internal.h"
+#include "scene/scene.h"
 
 #include <stdint.h>
 #include <stdio.h>

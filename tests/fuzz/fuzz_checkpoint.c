@@ -1,4 +1,4 @@
-/* Fuzz harness: the checkpoint reader (gr_sim_resume, which is gr_checkpoint_read plus the
+/* Fuzz harness: the checkpoint reader (gr_run_resume, which is gr_checkpoint_read plus the
  * output state). The first input byte picks the mode: even, the rest is the file as it is
  * (the checksum must stop almost everything); odd, the harness recomputes the FNV-1a
  * checksum after the mutation, so mutated counts, lengths and values reach the validation
@@ -49,22 +49,22 @@ int gr_fuzz_checkpoint(const uint8_t *data, size_t size)
         return 0;
     gr_diag d = {0};
     gr_scenario *sc = NULL;
-    gr_sim *sim = NULL;
+    gr_run *run = NULL;
     int ok = 0;
     if (gr_scenario_load("fuzz_checkpoint.cfg", fuzz_checkpoint_scene, NULL, 0, &sc, &d)) {
         fprintf(stderr, "fuzz: the fixed scene failed: %s\n", d.msg);
         abort();
     }
     gr_run_options opt = fuzz_options();
-    if (gr_sim_create(sc, fuzz_registry(), &opt, &sim, &d)) {
+    if (gr_run_create(sc, fuzz_registry(), &opt, &run, &d)) {
         fprintf(stderr, "fuzz: the fixed scene failed: %s\n", d.msg);
         abort();
     }
-    if (!gr_sim_resume(sim, path, &d)) {
+    if (!gr_run_resume(run, path, &d)) {
         ok = 1;
-        gr_sim_step(sim, 3, &d);   /* may fail (a guard): that is an answer, not a crash */
+        gr_sim_step(gr_run_sim(run), 3, &d);   /* may fail (a guard): that is an answer, not a crash */
     }
-    gr_sim_destroy(sim);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     unlink(path);
     return ok;

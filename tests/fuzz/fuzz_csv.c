@@ -25,14 +25,14 @@ int gr_fuzz_csv(const uint8_t *data, size_t size)
     snprintf(text, sizeof text, SCENE_FMT, dim, path);
     gr_diag d = {0};
     gr_scenario *sc = NULL;
-    gr_sim *sim = NULL;
+    gr_run *run = NULL;
     int ok = 0;
     if (!gr_scenario_load("fuzz_csv.cfg", text, NULL, 0, &sc, &d)) {
         gr_run_options opt = fuzz_options();
-        if (!gr_sim_create(sc, fuzz_registry(), &opt, &sim, &d)) {
+        if (!gr_run_create(sc, fuzz_registry(), &opt, &run, &d)) {
             ok = 1;
-            gr_sim_step(sim, 2, &d);
-            gr_sim_destroy(sim);
+            gr_sim_step(gr_run_sim(run), 2, &d);
+            gr_run_destroy(run);
         }
     }
     gr_scenario_free(sc);

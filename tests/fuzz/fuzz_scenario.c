@@ -1,5 +1,5 @@
-/* Fuzz harness: scenario text through the parser, --set overrides and gr_sim_create (every
- * check of setup.c, the generators, plugin parameter parsing, the neighbour build), then a
+/* Fuzz harness: scenario text through the parser, --set overrides and gr_run_create (every
+ * check of src/scene/build.c, the generators, plugin parameter parsing, the neighbour build), then a
  * few steps of whatever was accepted. Inputs whose particle generators would legitimately
  * make millions of particles are skipped (sizes are not what is fuzzed, and a run of that
  * size is slow, not wrong), and so are "file" particles (fuzz_csv.c fuzzes those). */
@@ -13,7 +13,7 @@ static double num(const config_setting_t *g, const char *key, double def)
 {
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
     double x;
-    return c && gr_scenario_number(c, &x) ? x : def;
+    return c && gr_setting_number(c, &x) ? x : def;
 }
 
 static double elem(const config_setting_t *g, const char *key, int k, double def)
@@ -21,7 +21,7 @@ static double elem(const config_setting_t *g, const char *key, int k, double def
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
     double x;
     if (c && config_setting_is_aggregate(c) && k < config_setting_length(c) &&
-        gr_scenario_number(config_setting_get_elem(c, (unsigned)k), &x))
+        gr_setting_number(config_setting_get_elem(c, (unsigned)k), &x))
         return x;
     return def;
 }
@@ -86,16 +86,16 @@ int gr_fuzz_scenario(const uint8_t *data, size_t size)
     }
     gr_diag d = {0};
     gr_scenario *sc = NULL;
-    gr_sim *sim = NULL;
+    gr_run *run = NULL;
     int built = 0;
     if (!gr_scenario_load("fuzz.cfg", text, sets, nsets, &sc, &d) && small_scene(sc)) {
         gr_run_options opt = fuzz_options();
-        if (!gr_sim_create(sc, fuzz_registry(), &opt, &sim, &d)) {
+        if (!gr_run_create(sc, fuzz_registry(), &opt, &run, &d)) {
             built = 1;
-            gr_sim_describe(sim, fuzz_log());
-            if (gr_sim_count(sim) <= FUZZ_MAX_PARTICLES)
-                gr_sim_step(sim, 3, &d);
-            gr_sim_destroy(sim);
+            gr_run_describe(run, fuzz_log());
+            if (gr_sim_count(gr_run_sim(run)) <= FUZZ_MAX_PARTICLES)
+                gr_sim_step(gr_run_sim(run), 3, &d);
+            gr_run_destroy(run);
         }
     }
     gr_scenario_free(sc);

@@ -26,7 +26,7 @@ static void on_step(const gr_sim *sim, void *user)
 static size_t checkpoint_at(double at, const char *dir, uint8_t *buf, size_t cap)
 {
     gr_scenario *sc;
-    gr_sim *sim;
+    gr_run *run;
     gr_diag d = {0};
     stopper s = {.at = at};
     if (gr_scenario_load("fuzz_checkpoint.cfg", fuzz_checkpoint_scene, NULL, 0, &sc, &d))
@@ -37,10 +37,10 @@ static size_t checkpoint_at(double at, const char *dir, uint8_t *buf, size_t cap
     opt.on_step = on_step;
     opt.user = &s;
     opt.stop = &s.flag;
-    if (gr_sim_create(sc, fuzz_registry(), &opt, &sim, &d))
+    if (gr_run_create(sc, fuzz_registry(), &opt, &run, &d))
         goto fail;
-    int rc = gr_sim_run(sim, &d);
-    gr_sim_destroy(sim);
+    int rc = gr_run_execute(run, &d);
+    gr_run_destroy(run);
     gr_scenario_free(sc);
     if (rc && rc != GR_ERR_INTERRUPTED)
         goto fail;

@@ -1,0 +1,60 @@
+/* File formats: walls.csv rows, VTK particle snapshots and their .pvd index, checkpoint files
+ * and the packing cache. Each writer takes the engine's state through its API and the run's
+ * clocks as plain values; nothing here knows scenarios or stages. */
+#ifndef GR_IO_H
+#define GR_IO_H
+
+#include <stdio.h>
+
+#include "engine/sim.h"
+
+/* mkdir -p; 0 on success */
+int gr_io_mkdir_p(const char *dir);
+
+/* ---- walls.csv: a row per wall and output instant, flushed as it goes ---------------- */
+typedef struct gr_walls_csv gr_walls_csv;
+/* a new file (resume_bytes < 0), or the file of a resumed run cut back to the length it had
+ * at the checkpoint (rows after it are written again) */
+int gr_walls_csv_open(const char *path, long resume_bytes, gr_walls_csv **out, gr_diag *d);
+int gr_walls_csv_write(gr_walls_csv *c, const gr_sim *sim, const char *stage, gr_diag *d);
+long gr_walls_csv_bytes(const gr_walls_csv *c);
+void gr_walls_csv_close(gr_walls_csv *c);
+
+/* ---- VTK: particles_NNNNN.vtu, one per frame, indexed by particles.pvd ---------------- */
+typedef struct gr_frames {
+    char *dir;
+    int n;                     /* frames written */
+    double *time;              /* their times, for the .pvd */
+} gr_frames;
+int gr_frames_init(gr_frames *fr, const char *dir, gr_diag *d);
+/* the .pvd of the frames so far (a resumed run's, restored from its checkpoint) */
+int gr_frames_write_index(const gr_frames *fr, gr_diag *d);
+int gr_frames_write(gr_frames *fr, const gr_sim *sim, gr_diag *d);
+void gr_frames_free(gr_frames *fr);
+/* one snapshot of the particles */
+int gr_vtk_write(const gr_sim *sim, const char *path, gr_diag *d);
+
+/* ---- checkpoints ---------------------------------------------------------------------- */
+/* where a run stood when its state was saved (the stage loop's clocks) */
+typedef struct gr_ckpt_run {
+    double next_out, stage_t0, last_out;
+    int32_t stage;
+    uint32_t wrote_out, begun, nthreads;
+    uint64_t csv_bytes;
+    int32_t frame;
+    double *frame_time;        /* frame entries; owned by the reader's result */
+} gr_ckpt_run;
+int gr_checkpoint_write(const gr_sim *sim, const gr_ckpt_run *run, const char *path,
+                        gr_diag *d);
+/* Replaces sim's state with the file's, or refuses it and leaves sim untouched (*touched 0:
+ * refused before anything changed). run receives the saved clocks; free with
+ * gr_ckpt_run_free. nstages bounds the saved stage. */
+int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *run,
+                       int *touched, gr_diag *d);
+void gr_ckpt_run_free(gr_ckpt_run *run);
+
+/* ---- the packing cache: a checkpoint named by the hash of what it depends on ---------- */
+void gr_cache_path(const char *dir, uint64_t hash, char *buf, size_t n);
+int gr_cache_prepare_dir(const char *dir, gr_diag *d);
+
+#endif

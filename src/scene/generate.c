@@ -1,0 +1,401 @@
+/* Particle creation from a scenario's `particles` list: a random non-overlapping fill of a
+ * region, a lattice, explicit points, or a CSV file. Radii come from a uniform distribution
+ * (GSL's Mersenne Twister, seeded) so runs are reproducible. */
+#include "scene/scene.h"
+
+#include <errno.h>
+#include <gsl/gsl_rng.h>
+#include <libgen.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define WHERE(s) gr_sc_where(gc->sc, (s), where, sizeof where)
+
+/* what every generator works with */
+typedef struct gen_ctx {
+    const gr_scenario *sc;
+    gr_sim *sim;
+    const gr_material *mats;
+    int nmats, dim;
+} gen_ctx;
+
+typedef struct gen {
+    int mat, layer;
+    double rmin, rmax;
+    double lo[3], hi[3];
+    double v[3], w[3];
+    double seed;
+} gen;
+
+static int add(const gen_ctx *gc, const gen *g, const double *x, double r, gr_diag *d)
+{
+    return gr_sim_add_particle(gc->sim, x, r, g->mat, g->layer, g->v, g->w, d);
+}
+
+static int read_radius(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *r = config_setting_get_member(g, "radius");
+    if (!r)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: particles need a radius (m), a number or "
+                           "[min, max]", WHERE(g));
+    double x;
+    if (gr_setting_number(r, &x)) {
+        ge->rmin = ge->rmax = x;
+    } else {
+        double mm[2];
+        int rc = gr_sc_vector(gc->sc, g, "radius", 2, mm, d);
+        if (rc)
+            return rc;
+        ge->rmin = mm[0];
+        ge->rmax = mm[1];
+    }
+    if (!(ge->rmin > 0) || ge->rmax < ge->rmin)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: radius must be > 0 with min <= max (got "
+                           "%g, %g)", WHERE(r), ge->rmin, ge->rmax);
+    return GR_OK;
+}
+
+/* A coarse grid of already placed particles, so each trial checks O(1) neighbours. */
+typedef struct place_grid {
+    double lo[3], h;
+    long nc[3];
+    int32_t *head, *next;
+} place_grid;
+
+static long pg_cell(const place_grid *g, const double *x, int dim)
+{
+    long c = 0;
+    for (int a = dim - 1; a >= 0; a--) {
+        long q = (long)((x[a] - g->lo[a]) / g->h);
+        q = q < 0 ? 0 : q >= g->nc[a] ? g->nc[a] - 1 : q;
+        c = c * g->nc[a] + q;
+    }
+    return c;
+}
+
+static int overlaps(const gen_ctx *gc, const place_grid *g, const double *x, double r)
+{
+    int dim = gc->dim;
+    const double *pr = gr_sim_field(gc->sim, GR_FIELD_RADIUS, 0), *px[3];
+    for (int a = 0; a < dim; a++)
+        px[a] = gr_sim_field(gc->sim, GR_FIELD_POSITION, a);
+    long c[3] = {0};
+    for (int a = 0; a < dim; a++) {
+        long q = (long)((x[a] - g->lo[a]) / g->h);
+        c[a] = q < 0 ? 0 : q >= g->nc[a] ? g->nc[a] - 1 : q;
+    }
+    long lo2 = dim == 3 ? -1 : 0, hi2 = dim == 3 ? 1 : 0;
+    for (long dz = lo2; dz <= hi2; dz++)
+        for (long dy = -1; dy <= 1; dy++)
+            for (long dx = -1; dx <= 1; dx++) {
+                long cc[3] = {c[0] + dx, c[1] + dy, c[2] + dz};
+                int ok = 1;
+                for (int a = 0; a < dim; a++)
+                    ok &= cc[a] >= 0 && cc[a] < g->nc[a];
+                if (!ok)
+                    continue;
+                long cell = cc[0] + g->nc[0] * (cc[1] + (dim == 3 ? g->nc[1] * cc[2] : 0));
+                for (int32_t q = g->head[cell]; q >= 0; q = g->next[q]) {
+                    double r2 = 0, rs = r + pr[q];
+                    for (int a = 0; a < dim; a++)
+                        r2 += (x[a] - px[a][q]) * (x[a] - px[a][q]);
+                    if (r2 < rs * rs)
+                        return 1;
+                }
+            }
+    return 0;
+}
+
+static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
+{
+    char where[600];
+    double count = 0, attempts = 100;
+    int rc = gr_sc_number(gc->sc, g, "count", 1, 1e8, &count, d);
+    if (!rc)
+        rc = gr_sc_number(gc->sc, g, "attempts", 1, 1e6, &attempts, d);
+    if (rc)
+        return rc;
+    int dim = gc->dim;
+    place_grid pg = {.h = 2 * ge->rmax};
+    size_t cells = 1;
+    for (int a = 0; a < dim; a++) {
+        pg.lo[a] = ge->lo[a];
+        pg.nc[a] = (long)((ge->hi[a] - ge->lo[a]) / pg.h) + 1;
+        cells *= (size_t)pg.nc[a];
+    }
+    if (cells > 200000000)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: region too large for the radius", WHERE(g));
+    size_t base = gr_sim_count(gc->sim), want = (size_t)count;
+    pg.head = malloc(cells * sizeof *pg.head);
+    pg.next = malloc((base + want + 1) * sizeof *pg.next);   /* by global index */
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!pg.head || !pg.next || !rng) {
+        rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory placing particles");
+        goto done;
+    }
+    for (size_t c = 0; c < cells; c++)
+        pg.head[c] = -1;
+    gsl_rng_set(rng, (unsigned long)ge->seed);
+    size_t placed = 0, tries = 0, max_tries = (size_t)(attempts * (double)want);
+    while (placed < want && tries < max_tries) {
+        tries++;
+        double r = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng), x[3] = {0};
+        for (int a = 0; a < dim; a++)
+            x[a] = ge->lo[a] + r + (ge->hi[a] - ge->lo[a] - 2 * r) * gsl_rng_uniform(rng);
+        if (overlaps(gc, &pg, x, r))
+            continue;
+        if ((rc = add(gc, ge, x, r, d)))
+            goto done;
+        long cell = pg_cell(&pg, x, dim);
+        pg.next[base + placed] = pg.head[cell];
+        pg.head[cell] = (int32_t)(base + placed);
+        placed++;
+    }
+    if (placed < want)
+        rc = gr_diag_set(d, GR_ERR_INVALID, "%s: placed only %zu of %zu non-overlapping "
+                         "particles in the region after %zu tries (enlarge the region or "
+                         "lower count)", WHERE(g), placed, want, tries);
+done:
+    free(pg.head);
+    free(pg.next);
+    gsl_rng_free(rng);
+    return rc;
+}
+
+static int gen_lattice(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
+{
+    double spacing = 2 * ge->rmax, count = 1e300, jitter = 0;
+    int rc = gr_sc_number(gc->sc, g, "spacing", 1e-300, 1e300, &spacing, d);
+    if (!rc)
+        rc = gr_sc_number(gc->sc, g, "count", 1, 1e9, &count, d);
+    if (!rc)
+        rc = gr_sc_number(gc->sc, g, "jitter", 0, 1, &jitter, d);
+    if (rc)
+        return rc;
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!rng)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    gsl_rng_set(rng, (unsigned long)ge->seed);
+    long n[3] = {1, 1, 1};
+    for (int a = 0; a < gc->dim; a++)
+        n[a] = (long)floor((ge->hi[a] - ge->lo[a]) / spacing);
+    double placed = 0;
+    for (long k = 0; k < n[2] && !rc; k++)
+        for (long j = 0; j < n[1] && !rc; j++)
+            for (long i = 0; i < n[0] && !rc && placed < count; i++, placed++) {
+                long idx[3] = {i, j, k};
+                double x[3] = {0};
+                double r = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng);
+                for (int a = 0; a < gc->dim; a++)
+                    x[a] = ge->lo[a] + (idx[a] + 0.5) * spacing +
+                           jitter * (spacing - 2 * r) * (gsl_rng_uniform(rng) - 0.5);
+                rc = add(gc, ge, x, r, d);
+            }
+    gsl_rng_free(rng);
+    return rc;
+}
+
+/* explicit particles: flat coordinate list x, radii r, optional velocities v and spins w */
+static int gen_points(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *xs = config_setting_get_member(g, "x");
+    const config_setting_t *rs = config_setting_get_member(g, "r");
+    const config_setting_t *vs = config_setting_get_member(g, "v");
+    const config_setting_t *ws = config_setting_get_member(g, "w");
+    int dim = gc->dim, nw = dim == 2 ? 1 : 3;
+    int n = rs ? config_setting_length(rs) : 0;
+    if (!xs || !rs || config_setting_length(xs) != n * dim)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: points need r (n radii) and x (n*%d "
+                           "coordinates)", WHERE(g), dim);
+    if ((vs && config_setting_length(vs) != n * dim) || (ws && config_setting_length(ws) != n * nw))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: v needs n*%d and w n*%d numbers", WHERE(g),
+                           dim, nw);
+    for (int k = 0; k < n; k++) {
+        double x[3] = {0}, r = 0;
+        gen one = *ge;
+        int ok = gr_setting_number(config_setting_get_elem(rs, (unsigned)k), &r);
+        for (int a = 0; a < dim; a++) {
+            ok &= gr_setting_number(config_setting_get_elem(xs, (unsigned)(k * dim + a)), &x[a]);
+            if (vs)
+                ok &= gr_setting_number(config_setting_get_elem(vs, (unsigned)(k * dim + a)),
+                                         &one.v[a]);
+        }
+        for (int a = 0; ws && a < nw; a++)
+            ok &= gr_setting_number(config_setting_get_elem(ws, (unsigned)(k * nw + a)),
+                                     &one.w[dim == 2 ? 2 : a]);
+        if (!ok || !(r > 0))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: point %d: values must be numbers and "
+                               "r > 0", WHERE(g), k);
+        int rc = add(gc, &one, x, r, d);
+        if (rc)
+            return rc;
+    }
+    return GR_OK;
+}
+
+static int csv_error(gr_diag *d, const char *file, long line, const char *what)
+{
+    return gr_diag_set(d, GR_ERR_INVALID, "%s:%ld: %s", file, line, what);
+}
+
+/* x,y[,z],r[,material]: one particle a line; '#' comments and one header line allowed */
+static int parse_csv_line(const gen_ctx *gc, char *s, const char *file, long line, gen *ge,
+                          gr_diag *d)
+{
+    double val[4];
+    int n = 0, dim = gc->dim;
+    char *tok, *save = NULL, msg[300];
+    gen one = *ge;
+    for (tok = strtok_r(s, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        while (*tok == ' ' || *tok == '\t')
+            tok++;
+        if (n == dim + 1) {   /* material column */
+            char name[64];
+            snprintf(name, sizeof name, "%s", tok);
+            name[strcspn(name, " \t\r\n")] = 0;
+            int found = -1;
+            for (int k = 0; k < gc->nmats; k++)
+                if (!strcmp(gc->mats[k].name, name))
+                    found = k;
+            if (found < 0) {
+                snprintf(msg, sizeof msg, "unknown material '%s'", name);
+                return csv_error(d, file, line, msg);
+            }
+            one.mat = found;
+            n++;
+            continue;
+        }
+        if (n > dim + 1)
+            return csv_error(d, file, line, "too many columns");
+        char *end;
+        errno = 0;
+        val[n] = strtod(tok, &end);
+        while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n')
+            end++;
+        if (end == tok || *end || errno || !isfinite(val[n])) {
+            snprintf(msg, sizeof msg, "column %d: '%.40s' is not a number", n + 1, tok);
+            return csv_error(d, file, line, msg);
+        }
+        n++;
+    }
+    if (n < dim + 1) {
+        snprintf(msg, sizeof msg, "expected %d numbers (%s,r), got %d", dim + 1,
+                 dim == 2 ? "x,y" : "x,y,z", n);
+        return csv_error(d, file, line, msg);
+    }
+    if (!(val[dim] > 0)) {
+        snprintf(msg, sizeof msg, "radius must be > 0 (got %g)", val[dim]);
+        return csv_error(d, file, line, msg);
+    }
+    return add(gc, &one, val, val[dim], d);
+}
+
+static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
+{
+    char where[600], path[4096];
+    const char *rel = NULL;
+    if (!config_setting_lookup_string(g, "path", &rel))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: file particles need path = \"...\"",
+                           WHERE(g));
+    if (rel[0] == '/') {
+        snprintf(path, sizeof path, "%s", rel);
+    } else {   /* relative to the scenario file */
+        char dir[4096];
+        snprintf(dir, sizeof dir, "%s", gc->sc->path);
+        snprintf(path, sizeof path, "%s/%s", dirname(dir), rel);
+    }
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return gr_diag_set(d, GR_ERR_IO, "%s: cannot open particle file %s: %s", WHERE(g), path,
+                           strerror(errno));
+    char buf[1024];
+    long line = 0;
+    int rc = GR_OK, header_ok = 1;
+    while (!rc && fgets(buf, sizeof buf, f)) {
+        line++;
+        if (!strchr(buf, '\n') && !feof(f)) {
+            rc = csv_error(d, path, line, "line too long");
+            break;
+        }
+        char *s = buf + strspn(buf, " \t\r\n");
+        if (!*s || *s == '#')
+            continue;
+        if (header_ok && (*s == 'x' || *s == 'X')) {   /* a column header */
+            header_ok = 0;
+            continue;
+        }
+        header_ok = 0;
+        rc = parse_csv_line(gc, s, path, line, ge, d);
+    }
+    fclose(f);
+    return rc;
+}
+
+static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_diag *d)
+{
+    char where[600];
+    int rc = gr_sc_keys(gc->sc, g, "generator,count,min,max,radius,seed,material,layer,"
+                           "velocity,omega,spacing,jitter,attempts,x,r,v,w,path",
+                           "particles", d);
+    const char *kind = NULL;
+    if (!rc && !config_setting_lookup_string(g, "generator", &kind))
+        rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particles need generator = \"random\", "
+                         "\"lattice\", \"points\" or \"file\"", WHERE(g));
+    gen ge = {.seed = 1 + index};
+    double layer = 0;
+    if (!rc)
+        rc = gr_sc_material(gc->sc, g, gc->mats, gc->nmats, &ge.mat, d);
+    if (!rc)
+        rc = gr_sc_number(gc->sc, g, "seed", 0, 4294967295.0, &ge.seed, d);
+    if (!rc)
+        rc = gr_sc_number(gc->sc, g, "layer", 0, 1e6, &layer, d);
+    ge.layer = (int)layer;
+    if (!rc)
+        rc = gr_sc_vector(gc->sc, g, "velocity", gc->dim, ge.v, d);
+    if (!rc)
+        rc = gr_sc_vector(gc->sc, g, "omega", gc->dim == 2 ? 1 : 3,
+                          gc->dim == 2 ? &ge.w[2] : ge.w, d);
+    if (rc)
+        return rc;
+    int region = !strcmp(kind, "random") || !strcmp(kind, "lattice");
+    if (region) {
+        if (!config_setting_get_member(g, "min") || !config_setting_get_member(g, "max"))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: %s particles need a region min and max",
+                               WHERE(g), kind);
+        if ((rc = gr_sc_vector(gc->sc, g, "min", gc->dim, ge.lo, d)) ||
+            (rc = gr_sc_vector(gc->sc, g, "max", gc->dim, ge.hi, d)) ||
+            (rc = read_radius(gc, g, &ge, d)))
+            return rc;
+        for (int a = 0; a < gc->dim; a++)
+            if (ge.hi[a] - ge.lo[a] < 2 * ge.rmax)
+                return gr_diag_set(d, GR_ERR_INVALID, "%s: region is thinner than a particle "
+                                   "along axis %d", WHERE(g), a);
+    }
+    if (!strcmp(kind, "random"))
+        return gen_random(gc, g, &ge, d);
+    if (!strcmp(kind, "lattice"))
+        return gen_lattice(gc, g, &ge, d);
+    if (!strcmp(kind, "points"))
+        return gen_points(gc, g, &ge, d);
+    if (!strcmp(kind, "file"))
+        return gen_file(gc, g, &ge, d);
+    return gr_diag_set(d, GR_ERR_INVALID, "%s: unknown generator '%s' (known: random, lattice, "
+                       "points, file)", WHERE(config_setting_get_member(g, "generator")), kind);
+}
+
+int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
+                          int nmats, int dim, gr_diag *d)
+{
+    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim};
+    const config_setting_t *ps = config_lookup(&sc->cfg, "particles");
+    int n = ps ? config_setting_length(ps) : 0;
+    for (int k = 0; k < n; k++) {
+        int rc = gen_one(&gc, config_setting_get_elem(ps, (unsigned)k), k, d);
+        if (rc)
+            return rc;
+    }
+    return GR_OK;
+}

@@ -1,0 +1,135 @@
+/* A run's life: made from a scenario (build.c), followed by observers, described for
+ * `granite check`, and the accessors an observer reads it through. */
+#include "scene/scene.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
+                  gr_run **out, gr_diag *d)
+{
+    *out = NULL;
+    gr_run *run = calloc(1, sizeof *run);
+    if (!run)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    run->sc = sc;
+    run->reg = reg;
+    if (opt)
+        run->opt = *opt;
+    run->log = run->opt.log ? run->opt.log : stderr;
+    run->last_ckpt = -1;
+    int rc = run->opt.out_dir ? gr_frames_init(&run->frames, run->opt.out_dir, d) : GR_OK;
+    if (!rc)
+        rc = gr_run_build(run, d);
+    if (rc) {
+        gr_run_destroy(run);
+        return rc;
+    }
+    *out = run;
+    return GR_OK;
+}
+
+void gr_run_destroy(gr_run *run)
+{
+    if (!run)
+        return;
+    for (int k = 0; k < run->nobs; k++)
+        if (run->obs[k].ops->destroy)
+            run->obs[k].ops->destroy(run->obs[k].self);
+    gr_walls_csv_close(run->csv);
+    gr_frames_free(&run->frames);
+    gr_sim_destroy(run->sim);
+    for (int k = 0; k < run->nstages; k++)
+        free(run->stages[k].name);
+    free(run->stages);
+    free(run->wall_group);
+    free(run);
+}
+
+int gr_run_observe(gr_run *run, const gr_observer *ops, void *self, gr_diag *d)
+{
+    if (run->nobs == GR_MAX_OBSERVERS) {
+        if (ops->destroy)
+            ops->destroy(self);
+        return gr_diag_set(d, GR_ERR_INVALID, "at most %d observers follow a run",
+                           GR_MAX_OBSERVERS);
+    }
+    run->obs[run->nobs++] = (gr_obs){ops, self};
+    return GR_OK;
+}
+
+gr_sim *gr_run_sim(gr_run *run) { return run->sim; }
+const gr_scenario *gr_run_scenario(const gr_run *run) { return run->sc; }
+const char *gr_run_out_dir(const gr_run *run) { return run->opt.out_dir; }
+FILE *gr_run_log(const gr_run *run) { return run->log; }
+int gr_run_stage_count(const gr_run *run) { return run->nstages; }
+double gr_run_stage_start(const gr_run *run) { return run->stage_t0; }
+
+const char *gr_run_title(const gr_run *run)
+{
+    const char *title = NULL;
+    config_lookup_string(&run->sc->cfg, "title", &title);
+    return title ? title : run->sc->path;
+}
+
+const char *gr_run_stage_name(const gr_run *run, int k)
+{
+    return k >= 0 && k < run->nstages ? run->stages[k].name : NULL;
+}
+
+double gr_run_stage_duration(const gr_run *run, int k)
+{
+    return k >= 0 && k < run->nstages ? run->stages[k].duration : 0;
+}
+
+void gr_run_loop_time(const gr_run *run, double *wall, double *cpu, double *psteps)
+{
+    *wall = run->loop_wall;
+    *cpu = run->loop_cpu;
+    *psteps = run->loop_psteps;
+}
+
+/* what `granite run` will do about wall totals: walls.csv, or an observer that reads them;
+ * an embedding program that writes no output folder always gets them (gr_sim_wall_stats) */
+static const char *wall_measurement(const gr_run *run)
+{
+    if (!run->nwalls)
+        return "";
+    if (run->walls_csv)
+        return " wall-measurement(walls.csv)";
+    bool obs = false;
+    for (int k = 0; k < run->nobs; k++)
+        obs |= run->obs[k].ops->needs_wall_totals != 0;
+    return obs ? " wall-measurement(figures)" : "";
+}
+
+void gr_run_describe(const gr_run *run, FILE *f)
+{
+    const gr_sim *sim = run->sim;
+    fprintf(f, "scenario   %s\n", run->sc->path);
+    fprintf(f, "dimension  %d\nparticles  %zu\nmaterials  %d\n", run->dim, gr_sim_count(sim),
+            run->nmats);
+    fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
+            run->dt / run->rayleigh, run->rayleigh,
+            run->integrator ? "symplectic Euler" : "velocity Verlet");
+    fprintf(f, "contact chain (particle-particle):\n");
+    gr_chain_describe(gr_sim_chain(sim), f, "  ");
+    for (int k = 0; k < run->nwalls; k++) {
+        const gr_slot *sl = gr_sim_wall_slot(sim, k);
+        bool own;
+        const gr_chain *ch = gr_sim_wall_chain(sim, k, &own);
+        fprintf(f, "wall %s: boundary %s %s  %s\n", gr_sim_wall_name(sim, k), sl->desc->name,
+                sl->desc->version, sl->file);
+        gr_slot_describe_values(sl, f, "");
+        if (own)
+            gr_chain_describe(ch, f, "  ");
+        else
+            fprintf(f, "  (particle-particle chain)\n");
+    }
+    gr_sim_describe_fields(sim, f);
+    gr_sim_describe_passes(sim, wall_measurement(run), f);
+    fprintf(f, "stages    ");
+    for (int k = 0; k < run->nstages; k++)
+        fprintf(f, " %s(%g s)", run->stages[k].name, run->stages[k].duration);
+    fprintf(f, "\n");
+}

@@ -1,0 +1,295 @@
+/* Scenario files: libconfig text, plus "--set key.path=value" overrides from the command
+ * line. Paths use libconfig names, "[k]" for list elements, and for lists of groups the
+ * value of a member's `name` (walls.AB.speed). */
+#include "scene/scene.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *gr_sc_where(const gr_scenario *sc, const config_setting_t *s, char *buf, size_t n)
+{
+    return gr_where(sc->path, s, buf, n);
+}
+
+const char *gr_scenario_path(const gr_scenario *sc) { return sc->path; }
+
+/* find the child named seg in an aggregate: a member, [k], or a group with name == seg */
+static config_setting_t *child(config_setting_t *parent, const char *seg)
+{
+    if (seg[0] == '[') {
+        char *end;
+        long k = strtol(seg + 1, &end, 10);
+        if (*end != ']' || k < 0)
+            return NULL;
+        return config_setting_get_elem(parent, (unsigned)k);
+    }
+    if (config_setting_is_group(parent))
+        return config_setting_get_member(parent, seg);
+    int n = config_setting_length(parent);
+    for (int k = 0; k < n; k++) {
+        config_setting_t *e = config_setting_get_elem(parent, (unsigned)k);
+        const char *name;
+        if (config_setting_is_group(e) && config_setting_lookup_string(e, "name", &name) &&
+            strcmp(name, seg) == 0)
+            return e;
+    }
+    return NULL;
+}
+
+static int parse_value_type(const char *v)
+{
+    if (v[0] == '[')
+        return CONFIG_TYPE_ARRAY;
+    if (!strcmp(v, "true") || !strcmp(v, "false"))
+        return CONFIG_TYPE_BOOL;
+    char *end;
+    errno = 0;
+    strtol(v, &end, 10);
+    if (*v && !*end && !errno)
+        return CONFIG_TYPE_INT;
+    strtod(v, &end);
+    if (*v && !*end)
+        return CONFIG_TYPE_FLOAT;
+    return CONFIG_TYPE_STRING;
+}
+
+/* "[1, 2.5, 3]": replaces the elements of an array or list with these numbers */
+static int assign_list(config_setting_t *s, const char *v)
+{
+    if (config_setting_type(s) != CONFIG_TYPE_ARRAY && config_setting_type(s) != CONFIG_TYPE_LIST)
+        return 0;
+    while (config_setting_length(s) > 0)
+        config_setting_remove_elem(s, 0);
+    const char *p = v + 1;
+    for (;;) {
+        char *end;
+        double x = strtod(p, &end);
+        if (end == p)
+            break;
+        config_setting_t *e = config_setting_add(s, NULL, CONFIG_TYPE_FLOAT);
+        if (!e || !config_setting_set_float(e, x))
+            return 0;
+        p = end + strspn(end, " ");
+        if (*p != ',')
+            break;
+        p++;
+    }
+    return *p == ']' && p[1] == 0;
+}
+
+/* assign text to s keeping the type the file gave it where the text allows */
+static int assign(config_setting_t *s, const char *v)
+{
+    if (v[0] == '[')
+        return assign_list(s, v);
+    int t = parse_value_type(v);
+    int have = config_setting_type(s);
+    if (have == CONFIG_TYPE_FLOAT && t == CONFIG_TYPE_INT)
+        t = CONFIG_TYPE_FLOAT;
+    if (have != t)
+        return 0;
+    switch (t) {
+    case CONFIG_TYPE_BOOL: return config_setting_set_bool(s, !strcmp(v, "true"));
+    case CONFIG_TYPE_INT: return config_setting_set_int(s, (int)strtol(v, NULL, 10));
+    case CONFIG_TYPE_FLOAT: return config_setting_set_float(s, strtod(v, NULL));
+    default: return config_setting_set_string(s, v);
+    }
+}
+
+static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
+{
+    const char *eq = strchr(kv, '=');
+    if (!eq || eq == kv)
+        return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': expected key.path=value", kv);
+    char key[512];
+    snprintf(key, sizeof key, "%.*s", (int)(eq - kv), kv);
+    const char *val = eq + 1;
+    config_setting_t *s = config_root_setting(&sc->cfg);
+    char *save = NULL;
+    const char *prev = "";   /* the segment that named s, for messages */
+    for (char *seg = strtok_r(key, ".", &save); seg; seg = strtok_r(NULL, ".", &save)) {
+        if (!config_setting_is_aggregate(s))
+            return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': '%s' is a value, not a group "
+                               "(cannot hold '%s')", kv, prev, seg);
+        config_setting_t *c = child(s, seg);
+        char *next = save && *save ? save : NULL;
+        if (!c && config_setting_is_group(s) && seg[0] != '[')
+            c = config_setting_add(s, seg, next ? CONFIG_TYPE_GROUP
+                                              : parse_value_type(val));
+        if (!c)
+            return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': no setting '%s' in %s", kv, seg,
+                               sc->path);
+        s = c;
+        prev = seg;
+    }
+    if ((config_setting_is_aggregate(s) && val[0] != '[') || !assign(s, val))
+        return gr_diag_set(d, GR_ERR_INVALID,
+                           "%s:%u: --set '%s': value '%s' does not fit the setting's type",
+                           sc->path, config_setting_source_line(s), kv, val);
+    return GR_OK;
+}
+
+int gr_scenario_load(const char *path, const char *text, const char *const *sets, int nsets,
+                     gr_scenario **out, gr_diag *d)
+{
+    *out = NULL;
+    gr_scenario *sc = calloc(1, sizeof *sc);
+    if (!sc || !(sc->path = strdup(path))) {
+        free(sc);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
+    config_init(&sc->cfg);
+    int ok = text ? config_read_string(&sc->cfg, text) : config_read_file(&sc->cfg, path);
+    if (!ok) {
+        int io = config_error_type(&sc->cfg) == CONFIG_ERR_FILE_IO;
+        if (io)
+            gr_diag_set(d, GR_ERR_IO, "%s: cannot read scenario: %s", path, strerror(errno));
+        else
+            gr_diag_set(d, GR_ERR_INVALID, "%s:%d: syntax error: %s", path,
+                        config_error_line(&sc->cfg), config_error_text(&sc->cfg));
+        gr_scenario_free(sc);
+        return d->status;
+    }
+    for (int k = 0; k < nsets; k++) {
+        int rc = apply_set(sc, sets[k], d);
+        if (rc) {
+            gr_scenario_free(sc);
+            return rc;
+        }
+    }
+    *out = sc;
+    return GR_OK;
+}
+
+void gr_scenario_free(gr_scenario *sc)
+{
+    if (!sc)
+        return;
+    config_destroy(&sc->cfg);
+    free(sc->path);
+    free(sc);
+}
+
+/* ---- accessors ------------------------------------------------------------------------ */
+
+#define WHERE(s) gr_sc_where(sc, (s), where, sizeof where)
+
+int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *known,
+               const char *who, gr_diag *d)
+{
+    char where[600];
+    int n = g ? config_setting_length(g) : 0;
+    for (int k = 0; k < n; k++) {
+        const config_setting_t *c = config_setting_get_elem(g, (unsigned)k);
+        const char *name = config_setting_name(c);
+        if (!name)
+            continue;
+        size_t len = strlen(name);
+        int ok = 0;
+        for (const char *p = known; *p && !ok;) {
+            const char *e = strchr(p, ',');
+            size_t l = e ? (size_t)(e - p) : strlen(p);
+            ok = l == len && !strncmp(p, name, len);
+            p = e ? e + 1 : p + l;
+        }
+        if (!ok) {
+            char list[512];
+            snprintf(list, sizeof list, "%s", known);
+            for (char *q = list; *q; q++)
+                if (*q == ',')
+                    *q = ' ';
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: unknown key '%s' (known: %s)",
+                               WHERE(c), who, name, list);
+        }
+    }
+    return GR_OK;
+}
+
+int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                 double hi, double *out, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
+    if (!c)
+        return GR_OK;
+    double x;
+    if (!gr_setting_number(c, &x) || !isfinite(x))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a number", WHERE(c), key);
+    if (x < lo || x > hi)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be in [%g, %g] (got %g)",
+                           WHERE(c), key, lo, hi, x);
+    *out = x;
+    return GR_OK;
+}
+
+int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                double hi, long long *out, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
+    if (!c)
+        return GR_OK;
+    double x;
+    if (!gr_setting_number(c, &x) || !isfinite(x) || x != floor(x))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a whole number", WHERE(c), key);
+    if (x < lo || x > hi)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be in [%.0f, %.0f] (got %.17g)",
+                           WHERE(c), key, lo, hi, x);
+    *out = (long long)x;
+    return GR_OK;
+}
+
+int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *key, int n,
+                 double *out, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
+    if (!c)
+        return GR_OK;
+    if (!config_setting_is_aggregate(c) || config_setting_length(c) != n)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a list of %d numbers",
+                           WHERE(c), key, n);
+    for (int k = 0; k < n; k++)
+        if (!gr_setting_number(config_setting_get_elem(c, (unsigned)k), &out[k]))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' element %d is not a number",
+                               WHERE(c), key, k);
+    return GR_OK;
+}
+
+int gr_sc_bool(const gr_scenario *sc, const config_setting_t *g, const char *key, bool *out,
+               gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
+    if (!c)
+        return GR_OK;
+    if (config_setting_type(c) != CONFIG_TYPE_BOOL)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be true or false", WHERE(c), key);
+    *out = config_setting_get_bool(c);
+    return GR_OK;
+}
+
+int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_material *mats,
+                   int nmats, int *out, gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *c = g ? config_setting_get_member(g, "material") : NULL;
+    *out = 0;
+    if (!c)
+        return GR_OK;
+    const char *name = config_setting_get_string(c);
+    for (int k = 0; name && k < nmats; k++)
+        if (!strcmp(mats[k].name, name)) {
+            *out = k;
+            return GR_OK;
+        }
+    char list[512] = "";
+    for (int k = 0; k < nmats; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", k ? ", " : "",
+                 mats[k].name);
+    return gr_diag_set(d, GR_ERR_INVALID, "%s: unknown material '%s' (defined: %s)", WHERE(c),
+                       name ? name : "(not a string)", list);
+}

@@ -1,0 +1,108 @@
+/* The scene layer inside: the scenario (libconfig text plus --set overrides) with its
+ * accessors, and the run a scenario composes: the engine it built, its stages, the output
+ * and checkpoint schedule, and the observers (studies) that hook into it. */
+#ifndef GR_SCENE_H
+#define GR_SCENE_H
+
+#include <libconfig.h>
+#include <stdbool.h>
+#include <stdio.h>
+
+#include "engine/sim.h"
+#include "host/host.h"
+#include "io/io.h"
+
+struct gr_scenario {
+    config_t cfg;
+    char *path;
+};
+
+/* ---- accessors on the scenario: every value checked, its file and line in messages ---- */
+const char *gr_sc_where(const gr_scenario *sc, const config_setting_t *s, char *buf, size_t n);
+/* refuse keys a group does not know (known: comma-separated), listing those it does */
+int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *known,
+               const char *who, gr_diag *d);
+/* a number in group g under key, in [lo, hi]; *out unchanged when absent */
+int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                 double hi, double *out, gr_diag *d);
+/* a whole number (counts, steps, seeds) in [lo, hi], checked on its true value */
+int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                double hi, long long *out, gr_diag *d);
+/* a list of exactly n numbers */
+int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *key, int n,
+                 double *out, gr_diag *d);
+/* true or false; *out unchanged when absent */
+int gr_sc_bool(const gr_scenario *sc, const config_setting_t *g, const char *key, bool *out,
+               gr_diag *d);
+/* the group's material (by name) among the scene's; 0 when it names none */
+int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_material *mats,
+                   int nmats, int *out, gr_diag *d);
+
+/* ---- particle generators (generate.c) ------------------------------------------------- */
+int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
+                          int nmats, int dim, gr_diag *d);
+
+/* ---- the run -------------------------------------------------------------------------- */
+typedef struct gr_stage {
+    char *name;
+    double duration;
+    double until_ke;           /* stop early when kinetic energy per particle < this (J); 0 off */
+    double min_time;           /* until_ke is checked only after this */
+    bool has_delete_above;
+    double delete_above;
+    int layers;                /* colour in this many horizontal layers after the stage; 0 off */
+    bool cache;                /* save the state at the end; reuse it while unchanged */
+    const config_setting_t *walls;   /* per-wall overrides applied at the stage start */
+} gr_stage;
+
+typedef struct gr_obs {
+    const gr_observer *ops;
+    void *self;
+} gr_obs;
+
+#define GR_MAX_OBSERVERS 8
+
+struct gr_run {
+    gr_scenario *sc;
+    const gr_registry *reg;
+    gr_run_options opt;
+    FILE *log;
+    gr_sim *sim;
+    int dim, nmats, integrator;
+    double rayleigh, dt;
+    const config_setting_t **wall_group;   /* each wall's group, for stage overrides */
+    int nwalls;
+    gr_stage *stages;
+    int nstages, stage;
+    double stage_t0;
+    bool any_stage_walls;      /* some stage overrides wall parameters */
+    /* output: read when the run is made, written as it goes */
+    double out_every, next_out, last_out;
+    bool wrote_out;            /* an output instant was written, at last_out */
+    bool vtk, walls_csv, figures;
+    gr_walls_csv *csv;
+    gr_frames frames;
+    /* checkpoints (output.checkpoint_every) and --resume */
+    double ckpt_every;         /* s of simulated time; <0: a tenth of each stage; 0: off */
+    double next_ckpt;
+    double last_ckpt;          /* time of the last checkpoint written; <0 none */
+    int begun;                 /* 1 + the stage whose start (overrides, output) has run */
+    bool resumed;              /* state read by gr_run_resume: continue, do not start over */
+    long resume_csv;           /* walls.csv length when the resumed checkpoint was saved */
+    int resume_threads;
+    double loop_wall, loop_cpu, loop_psteps;   /* gr_run_loop_time */
+    gr_obs obs[GR_MAX_OBSERVERS];
+    int nobs;
+};
+
+/* build.c: the whole scenario read and checked, the engine built */
+int gr_run_build(gr_run *run, gr_diag *d);
+/* stages.c: a stage's wall overrides on top of the walls' own values */
+int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d);
+/* cache.c: the settled-packing cache of stages marked cache = true */
+int gr_run_cache_load(gr_run *run, gr_diag *d);
+int gr_run_cache_save(gr_run *run, int stage, gr_diag *d);
+/* the run's clocks for a checkpoint, with the stage it resumes in */
+void gr_run_clocks(const gr_run *run, int stage, gr_ckpt_run *c);
+
+#endif

@@ -1,0 +1,31 @@
+/* The record of one stage that the belt-vortex study keeps (study.c samples it, report.c
+ * writes it out). */
+#ifndef GR_BV_RECORD_H
+#define GR_BV_RECORD_H
+
+#include "belt_vortex.h"
+
+#define BV_MAXW 16
+
+typedef struct bv_record {
+    int stage, ntrack, nsnap, snaps_done, w, h;
+    int32_t *track_id;
+    double *txy;          /* [sample][track][2] */
+    double *t;            /* sample times from the stage's start */
+    double *sn[BV_MAXW], *tau[BV_MAXW], *fn[BV_MAXW], *fy[BV_MAXW];
+    gr_flow_field *flow;
+    int nsamp, cap;
+    double box[4], t0, weight, rmax;
+} bv_record;
+
+/* the study's parameters and, while it records, its record */
+typedef struct bv_study {
+    char *record_name;    /* the stage recorded; NULL: the last */
+    int snapshots, w, h;
+    bv_record *rec;
+} bv_study;
+
+/* tracks.csv, the figures and report.md of a finished record */
+int bv_report(gr_run *run, const bv_record *r, gr_diag *d);
+
+#endif

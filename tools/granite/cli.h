@@ -1,0 +1,34 @@
+/* The granite command line: shared helpers of the subcommands. */
+#ifndef GRANITE_CLI_H
+#define GRANITE_CLI_H
+
+#include <granite/granite.h>
+
+/* Exit codes (documented in README.md and `granite --help`) */
+enum {
+    EXIT_OK = 0,
+    EXIT_USAGE = 2,      /* bad command line */
+    EXIT_INPUT = 3,      /* bad scenario, particle file or parameter */
+    EXIT_PLUGIN = 4,     /* a plugin could not be loaded or refused its inputs */
+    EXIT_IO = 5,         /* a file could not be read or written */
+    EXIT_NUMERIC = 6,    /* numerical failure, or a time step refused as unstable */
+    EXIT_NOMEM = 7,
+    EXIT_INTERRUPTED = 130,   /* SIGINT: a checkpoint was saved, granite run --resume DIR */
+    EXIT_TERMINATED = 143     /* SIGTERM: likewise */
+};
+
+extern const char gr_default_scenario[];
+
+int cli_exit_code(int status);
+int cli_fail(const gr_diag *d);
+/* run options the library leaves to its caller (environment, studies) */
+void cli_options(gr_run_options *opt);
+void cli_report_problems(const gr_registry *reg);
+int cmd_run(int argc, char **argv);
+int cmd_check(int argc, char **argv);
+int cmd_plugins(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
+int cmd_plugin_check(int argc, char **argv);   /* plugin_check.c */
+int cmd_ab(int argc, char **argv);
+
+#endif
