@@ -11,15 +11,31 @@ function(gr_add_plugin name src)
   install(TARGETS gr_${name} LIBRARY DESTINATION ${GR_PLUGIN_INSTALL_SUBDIR})
 endfunction()
 
-file(GLOB GR_CONTACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.c)
-file(GLOB GR_ROLLING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rolling/*.c)
-file(GLOB GR_BOUNDARY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/boundary/*.c)
-foreach(src ${GR_CONTACT_SOURCES} ${GR_ROLLING_SOURCES} ${GR_BOUNDARY_SOURCES})
+# One room per kind, one law per file: plugins/<room>/NAME.c builds gr_<room>_NAME.so, so a
+# file's name says which source it came from. A folder that is not a kind is not globbed.
+set(GR_PLUGIN_ROOMS normal damping tangential rolling boundary)
+set(GR_PLUGIN_SOURCES)
+foreach(room ${GR_PLUGIN_ROOMS})
+  file(GLOB room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.c)
+  list(APPEND GR_PLUGIN_SOURCES ${room_sources})
+endforeach()
+foreach(src ${GR_PLUGIN_SOURCES})
   get_filename_component(stem ${src} NAME_WE)
   get_filename_component(dir ${src} DIRECTORY)
   get_filename_component(room ${dir} NAME)
   # GSL is there for plugins that solve for a coefficient at create time (tsuji)
   gr_add_plugin(${room}_${stem} ${src} ${GSL_LIB} ${GSLCBLAS_LIB})
+endforeach()
+
+# Before the rooms the contact laws were gr_contact_NAME.so. A build tree or an install
+# prefix from then would hold each of them twice, which the loader refuses (two normal
+# plugins named 'hertz'), so the old files go: now in the build tree, at install time in
+# the prefix.
+set(GR_OLD_PLUGIN_FILES gr_contact_hertz.so gr_contact_linear.so gr_contact_tsuji.so
+    gr_contact_viscous.so gr_contact_coulomb.so)
+foreach(old ${GR_OLD_PLUGIN_FILES})
+  file(REMOVE ${GR_PLUGIN_BUILD_DIR}/${old})
+  install(CODE "file(REMOVE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${GR_PLUGIN_INSTALL_SUBDIR}/${old}\")")
 endforeach()
 
 # GRANITE_BUILTIN_PLUGINS: the same sources compiled into libgranite and registered without
@@ -28,7 +44,7 @@ endforeach()
 if(GRANITE_BUILTIN_PLUGINS)
   set(GR_BUILTIN_DECLS "")
   set(GR_BUILTIN_ROWS "")
-  foreach(src ${GR_CONTACT_SOURCES} ${GR_ROLLING_SOURCES} ${GR_BOUNDARY_SOURCES})
+  foreach(src ${GR_PLUGIN_SOURCES})
     get_filename_component(stem ${src} NAME_WE)
     get_filename_component(dir ${src} DIRECTORY)
     get_filename_component(room ${dir} NAME)

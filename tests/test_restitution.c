@@ -6,7 +6,7 @@
  * parted: with the no-tension clamp the force is zero from the instant it first reaches zero
  * on the way out, so the outgoing speed is constant from then on.
  *
- * Tolerance: the law solves its damping constant to ~1e-10 (see plugins/contact/tsuji.c);
+ * Tolerance: the law solves its damping constant to ~1e-10 (see plugins/damping/tsuji.c);
  * what is left is the time step, and it is first order: velocity Verlet hands the dashpot
  * the half-step velocity v(t + dt/2) together with the positions at t + dt. Measured with
  * 1000 steps per contact and the contact starting mid-step, Hertz: -1.1e-3 (e = 0.2),

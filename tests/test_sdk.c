@@ -128,7 +128,7 @@ static void install_prefix(void)
                            "p/lib/cmake/granite/graniteConfig.cmake",
                            "p/lib/cmake/granite/graniteConfigVersion.cmake",
                            "p/lib/cmake/granite/graniteTargets.cmake",
-                           "p/lib/granite/plugins/gr_contact_hertz.so",
+                           "p/lib/granite/plugins/gr_normal_hertz.so",
                            "p/lib/granite/plugins/gr_boundary_plane.so"};
     for (size_t k = 0; k < sizeof files / sizeof *files; k++)
         must_exist(at(files[k]));
@@ -242,7 +242,7 @@ static void installed_cli_runs_template(void)
     snprintf(want, sizeof want, "template-spring 1.0  %s/template_spring.so", b);
     must_contain("the template resolved from GRANITE_PLUGIN_PATH", out, want);
     /* bundled plugins of the installed binary come from its own prefix, not the build */
-    snprintf(want, sizeof want, "%s/lib/granite/plugins/gr_contact_tsuji.so", p);
+    snprintf(want, sizeof want, "%s/lib/granite/plugins/gr_damping_tsuji.so", p);
     must_contain("bundled plugins relative to the install", out, want);
     if (strstr(out, GR_BINARY_DIR))
         fail_msg("the installed granite used the build tree:\n%s", out);
@@ -319,8 +319,8 @@ static void bundled_plugins_pass(void **state)
 {
     (void)state;
     const char *files[][2] = {
-        {"contact_hertz", ""}, {"contact_linear", ""}, {"contact_tsuji", ""},
-        {"contact_viscous", ""}, {"contact_coulomb", ""}, {"rolling_a", ""},
+        {"normal_hertz", ""}, {"normal_linear", ""}, {"damping_tsuji", ""},
+        {"damping_viscous", ""}, {"tangential_coulomb", ""}, {"rolling_a", ""},
         {"rolling_b", ""}, {"rolling_c", ""}, {"boundary_plane", ""},
         /* the rough floor's defaults describe no profile (radius 0): give one */
         {"boundary_rough_floor", " --params 'radius = 0.01; spacing = 0.02; x_min = -0.1; "

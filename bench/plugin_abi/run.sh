@@ -42,9 +42,9 @@ dur=$(python3 -c "print(repr($steps * 1e-6))")
 n=$(($(wc -l < "$work/packing.csv") - 1))
 # the two binaries must really differ in how they load the chain
 chain_of() { "$1" check "$peers/granite_belt.cfg" --set "particles.[0].path=$work/packing.csv" 2>&1 || true; }
-grep -q 'gr_contact_hertz\.so' <<< "$(chain_of "$granite")" ||
+grep -q 'gr_normal_hertz\.so' <<< "$(chain_of "$granite")" ||
     { echo "plugin_abi/run.sh: $granite does not load hertz from a .so" >&2; exit 1; }
-grep -q 'builtin:contact/hertz\.c' <<< "$(chain_of "$builtin")" ||
+grep -q 'builtin:normal/hertz\.c' <<< "$(chain_of "$builtin")" ||
     { echo "plugin_abi/run.sh: $builtin does not have hertz compiled in" >&2; exit 1; }
 : > "$work/results.txt"
 echo "plugin_abi/run.sh: N = $n, $steps steps, $runs interleaved pairs, --threads $threads; load $(uptime | sed 's/.*load average: //')"
