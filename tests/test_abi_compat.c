@@ -83,6 +83,69 @@ static void longer_descriptor_loads(void **state)
     gr_registry_close(reg);
 }
 
+/* params parsed against the fixture's spec: GR_OK, or the refusal in d */
+static int minor1_try(const gr_plugin *p, const char *params, gr_diag *d)
+{
+    gr_instance *in = NULL;
+    memset(d, 0, sizeof *d);
+    int rc = gr_plugin_instantiate(p, params, NULL, &in, d);
+    print_message("sdk-minor1-spring { %s }: %d %s\n", params, rc, d->msg);
+    gr_instance_destroy(in);
+    return rc;
+}
+
+/* A 1.1 table keeps meaning what it meant: min > max no bound, +-1e300 and DBL_MAX open
+ * ends, any nonzero `required` required (even 2, which 1.2 spells GR_PARAM_MIN_EXCLUSIVE). */
+static void old_minor_spec_spellings(void **state)
+{
+    (void)state;
+    gr_registry *reg;
+    gr_diag d = {0};
+    if (gr_registry_open_file(FIXTURE("fx_sdk_minor1"), &reg, &d))
+        fail_msg("a 1.1 plugin was refused: %s", d.msg);
+    const gr_plugin *p = gr_registry_plugin(reg, 0, NULL);
+    assert_int_equal(p->abi_minor, 1);
+    assert_int_equal(minor1_try(p, "scale = 2.0; k = 1e299; offset = -1e6; cap = -1e299;", &d),
+                     GR_OK);
+    assert_int_equal(minor1_try(p, "scale = 0.0;", &d), GR_OK);   /* 0 is inside [0, 5] */
+    assert_int_not_equal(minor1_try(p, "k = 5.0;", &d), GR_OK);
+    assert_non_null(strstr(d.msg, "'scale'"));
+    assert_int_not_equal(minor1_try(p, "scale = 1.0; k = -1.0;", &d), GR_OK);
+    assert_non_null(strstr(d.msg, "'k'"));
+    assert_int_not_equal(minor1_try(p, "scale = 1.0; cap = 11.0;", &d), GR_OK);
+    assert_non_null(strstr(d.msg, "'cap'"));
+    gr_registry_close(reg);
+}
+
+/* plugin.h's reading of a spec entry, the rule the core's parser and printing follow */
+static void spec_rules_of_each_minor(void **state)
+{
+    (void)state;
+    gr_plugin v11 = {.abi_major = 1, .abi_minor = 1}, v12 = {.abi_major = 1, .abi_minor = 2};
+    gr_param_spec open = {.min = -GR_UNBOUNDED, .max = GR_UNBOUNDED};
+    gr_param_spec old_none = {.min = 1.0, .max = 0.0};
+    gr_param_spec old_open = {.min = -1e300, .max = 1.7976931348623157e308};
+    gr_param_spec pos = {.min = 0.0, .max = GR_UNBOUNDED,
+                         .required = GR_PARAM_REQUIRED | GR_PARAM_MIN_EXCLUSIVE};
+    gr_param_spec unit = {.min = 0.0, .max = 1.0, .required = GR_PARAM_MAX_EXCLUSIVE};
+    const gr_param_spec *none[] = {&open, &old_none, &old_open};
+    for (int k = 0; k < 3; k++) {
+        assert_false(gr_param_has_min(none[k]) || gr_param_has_max(none[k]));
+        assert_true(gr_param_in_range(&v12, none[k], -1e308) &&
+                    gr_param_in_range(&v12, none[k], 1e308));
+    }
+    assert_true(gr_param_has_min(&pos) && !gr_param_has_max(&pos));
+    assert_int_equal(gr_param_flags(&v12, &pos), GR_PARAM_REQUIRED | GR_PARAM_MIN_EXCLUSIVE);
+    assert_false(gr_param_in_range(&v12, &pos, 0.0));
+    assert_true(gr_param_in_range(&v12, &pos, 1e-300));
+    /* the same word from a 1.1 plugin: required, bounds inclusive */
+    assert_int_equal(gr_param_flags(&v11, &pos), GR_PARAM_REQUIRED);
+    assert_true(gr_param_in_range(&v11, &pos, 0.0));
+    assert_int_equal(gr_param_flags(&v12, &unit), GR_PARAM_MAX_EXCLUSIVE);
+    assert_true(gr_param_in_range(&v12, &unit, 0.0) && !gr_param_in_range(&v12, &unit, 1.0));
+    assert_int_equal(gr_param_flags(&v11, &unit), GR_PARAM_REQUIRED);
+}
+
 static void next_major_refused(void **state)
 {
     (void)state;
@@ -115,6 +178,8 @@ int main(void)
         cmocka_unit_test(old_minor_loads),
         cmocka_unit_test(old_minor_runs),
         cmocka_unit_test(longer_descriptor_loads),
+        cmocka_unit_test(old_minor_spec_spellings),
+        cmocka_unit_test(spec_rules_of_each_minor),
         cmocka_unit_test(next_major_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -12,10 +12,25 @@
  * a structure-of-arrays batch and calls each slot's compute once per batch, in the order
  * normal -> damping -> tangential -> rolling. Plugins never touch particle arrays; they read
  * the batch inputs and write the batch outputs, so their loops are alias-free.
+ *
+ * Threads (ABI 1.2 writes down what every 1.x core has done):
+ *  - create, destroy, extension and every boundary op except contacts are called from one
+ *    thread, never concurrently with anything else of the same plugin;
+ *  - compute of a contact law may run on several worker threads at once with the SAME self,
+ *    each on its own batch (the parallel pair pass; a wall whose chain is the scene's runs
+ *    its batches on worker 0 while the other workers run pair batches). So compute treats
+ *    self as read-only after create, and keeps all per-contact memory in the batch's state;
+ *  - a boundary's contacts is called from one thread at a time (possibly another thread
+ *    each step), never concurrently with itself, so it may update its own self.
+ *
+ * Failures: a function that fails returns a nonzero gr_status and says why in its gr_diag.
+ * A compute that returns nonzero without a message still stops the run; the core then
+ * writes a default message naming the plugin.
  */
 #ifndef GRANITE_PLUGIN_H
 #define GRANITE_PLUGIN_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -24,7 +39,7 @@ extern "C" {
 #endif
 
 #define GR_ABI_MAJOR 1
-#define GR_ABI_MINOR 1
+#define GR_ABI_MINOR 2
 
 #if defined(_WIN32)
 #define GR_EXPORT __declspec(dllexport)
@@ -72,18 +87,33 @@ typedef enum gr_param_type {
 
 #define GR_PARAM_VEC_MAX 64
 
+/* "No bound" in a gr_param_spec (ABI 1.2): min = -GR_UNBOUNDED for no lower bound,
+ * max = GR_UNBOUNDED for no upper one. The conventions of 1.0 and 1.1 keep working, so
+ * plugins built with them load unchanged: min > max means no bound on either side, and a
+ * bound at or beyond +-1e300 (DBL_MAX, INFINITY) is an open end. */
+#define GR_UNBOUNDED HUGE_VAL
+
+/* The bits of gr_param_spec.required (ABI 1.2; until 1.1 the word was a yes/no). */
+#define GR_PARAM_REQUIRED 1       /* the scenario must give it (def is ignored) */
+#define GR_PARAM_MIN_EXCLUSIVE 2  /* min itself is refused: values must be > min */
+#define GR_PARAM_MAX_EXCLUSIVE 4  /* max itself is refused: values must be < max */
+
 /* One parameter a plugin accepts. The core parses scenario values against these, so all
- * plugins report errors alike. min/max bound doubles, ints and each vector element; set
- * min > max for no bound. A table of specs ends with an entry whose name is NULL. */
+ * plugins report errors alike. min/max bound doubles, ints and each vector element,
+ * inclusively unless a GR_PARAM_*_EXCLUSIVE bit says otherwise. A table of specs ends with
+ * an entry whose name is NULL. */
 typedef struct gr_param_spec {
     const char *name;
     gr_param_type type;
     const char *unit;       /* "Pa", "1", "m/s" ... ; "1" for dimensionless */
     double def;             /* default for DOUBLE/INT/BOOL */
     const char *def_str;    /* default for STRING; NULL means required for STRING/VECTOR */
-    double min, max;
+    double min, max;        /* -GR_UNBOUNDED / GR_UNBOUNDED: no bound on that side */
     const char *doc;
-    int required;           /* nonzero: the scenario must give it (def ignored) */
+    /* GR_PARAM_* bits (1.2). The name is 1.0's, when the word only said "required": kept,
+     * and kept a plain int, so tables written then, positional or designated, compile
+     * unchanged. Read it through gr_param_flags(), which knows what an older minor meant. */
+    int required;
 } gr_param_spec;
 
 typedef struct gr_value {
@@ -191,10 +221,11 @@ typedef struct gr_particle_view {
 } gr_particle_view;
 
 /* One particle-wall contact found by a boundary. elem distinguishes the parts of a
- * boundary (the fixed spheres of a rough floor) so each keeps its own contact history. */
+ * boundary (the fixed spheres of a rough floor) so each keeps its own contact history; it
+ * may be any non-negative int32 (since 1.2 the core no longer keeps only its low 24 bits). */
 typedef struct gr_wall_hit {
     int32_t p;                /* particle index in the view */
-    int32_t elem;
+    int32_t elem;             /* 0 .. INT32_MAX */
     double nrm[3];            /* unit normal from the wall towards the particle centre */
     double delta;             /* overlap > 0 */
     double vsurf[3];          /* velocity of the wall surface at the contact point */
@@ -212,8 +243,13 @@ typedef struct gr_boundary_ops {
                     gr_diag *d);
     /* where a particle counts as escaped: 1 if centre x is on the outer side, else 0 */
     int (*outside)(void *self, const double *x, double r);
-    /* axis-aligned extent of the boundary (for the neighbour grid); may be NULL */
-    void (*bounds)(void *self, double lo[3], double hi[3]);
+    /* Unused since 1.2; set to NULL. The core never called it. It keeps its place, so the
+     * layout and the plugins built before are unchanged; `bounds` is its 1.1 name, left as
+     * an alias so that sources written then still compile. */
+    union {
+        void (*reserved_bounds)(void *self, double lo[3], double hi[3]);
+        void (*bounds)(void *self, double lo[3], double hi[3]);
+    };
     /* stress measurement: length over which the normal force is spread, see SPEC; 0 means
      * "use the height of the highest contact" (side walls) */
     double (*measure_length)(void *self);
@@ -237,6 +273,7 @@ typedef struct gr_plugin {
     uint32_t needs, provides;
     int (*create)(const gr_params *p, void **self, gr_diag *d);
     void (*destroy)(void *self);
+    /* once per batch; may run on several threads at once with this self (see the top) */
     int (*compute)(void *self, gr_contact_batch *b, gr_diag *d);
     const void *(*extension)(void *self, const char *name);   /* NULL or unknown: none */
     /* ABI 1.1: bytes of history per contact in 2D scenes, at most state_size (a 2D spring
@@ -253,6 +290,38 @@ static inline size_t gr_plugin_state_bytes(const gr_plugin *p, int dim)
     if (dim == 2 && p->struct_size >= end && p->state_size_2d > 0)
         return p->state_size_2d;
     return p->state_size;
+}
+
+/* The GR_PARAM_* bits of spec entry s of descriptor p, whatever minor p was built for:
+ * until 1.1 any nonzero `required` meant required and nothing else. */
+static inline int gr_param_flags(const gr_plugin *p, const gr_param_spec *s)
+{
+    if (p->abi_major == 1 && p->abi_minor < 2)
+        return s->required ? GR_PARAM_REQUIRED : 0;
+    return s->required;
+}
+
+/* Whether a spec bounds its values below / above, under every minor's convention (see
+ * GR_UNBOUNDED): min > max is no bound at all, and +-1e300 or beyond is an open end. */
+static inline int gr_param_has_min(const gr_param_spec *s)
+{
+    return s->min <= s->max && s->min > -1e300;
+}
+
+static inline int gr_param_has_max(const gr_param_spec *s)
+{
+    return s->min <= s->max && s->max < 1e300;
+}
+
+/* Whether value x lies within spec entry s of descriptor p, exclusive bounds included. */
+static inline int gr_param_in_range(const gr_plugin *p, const gr_param_spec *s, double x)
+{
+    int f = gr_param_flags(p, s);
+    if (gr_param_has_min(s) && !((f & GR_PARAM_MIN_EXCLUSIVE) ? x > s->min : x >= s->min))
+        return 0;
+    if (gr_param_has_max(s) && !((f & GR_PARAM_MAX_EXCLUSIVE) ? x < s->max : x <= s->max))
+        return 0;
+    return 1;
 }
 
 typedef const gr_plugin *(*gr_plugin_query_fn)(uint32_t index);
