@@ -123,7 +123,8 @@ static void install_prefix(void)
 {
     free(sh_ok("cmake --install", "'%s' --install '%s' --prefix '%s'", cmake, GR_BINARY_DIR,
                at("p")));
-    const char *files[] = {"p/include/granite/plugin.h", "p/include/granite/granite.h",
+    const char *files[] = {"p/include/granite/plugin.h", "p/include/granite/plugin_util.h",
+                           "p/include/granite/granite.h",
                            "p/bin/granite", "p/lib/libgranite.so", "p/lib/pkgconfig/granite.pc",
                            "p/lib/cmake/granite/graniteConfig.cmake",
                            "p/lib/cmake/granite/graniteConfigVersion.cmake",
