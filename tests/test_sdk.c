@@ -323,9 +323,11 @@ static void bundled_plugins_pass(void **state)
         {"normal_hertz", ""}, {"normal_linear", ""}, {"damping_tsuji", ""},
         {"damping_viscous", ""}, {"tangential_coulomb", ""}, {"rolling_a", ""},
         {"rolling_b", ""}, {"rolling_c", ""}, {"boundary_plane", ""},
-        /* the rough floor's defaults describe no profile (radius 0): give one */
-        {"boundary_rough_floor", " --params 'radius = 0.01; spacing = 0.02; x_min = -0.1; "
-                                 "x_max = 0.1; y = 0.0'"},
+        /* the rough floor's defaults describe no profile (radius 0): give one. It spans the
+         * box plugin-check spreads its particles over (+-2 m, since ABI 1.2 retired the
+         * boundary's bounds op that placed them), so the contacts check sees hits */
+        {"boundary_rough_floor", " --params 'radius = 0.3; spacing = 0.5; x_min = -2.0; "
+                                 "x_max = 2.0; y = 0.0'"},
     };
     for (size_t k = 0; k < sizeof files / sizeof *files; k++) {
         char args[1024], *out;

@@ -1,15 +1,16 @@
 /* "template-spring": a power-law normal spring, F_n = k delta^p, as a starting point for
  * your own contact law. Copy this folder, rename the plugin, change compute().
  *
- * Everything a plugin needs comes from <granite/plugin.h>; it links against nothing of
- * granite. The host finds the file on GRANITE_PLUGIN_PATH, calls gr_plugin_query(0, 1, ...)
- * until NULL, checks each descriptor's ABI version and size, and indexes it by kind and
- * name, so a scenario selects it with  contact = { normal = { law = "template-spring"; }; }.
+ * Everything a plugin needs comes from <granite/plugin.h> (the ABI) and
+ * <granite/plugin_util.h> (header-only helpers for the parts every plugin repeats); it links
+ * against nothing of granite. The host finds the file on GRANITE_PLUGIN_PATH, calls
+ * gr_plugin_query(0, 1, ...) until NULL, checks each descriptor's ABI version and size, and
+ * indexes it by kind and name, so a scenario selects it with
+ *     contact = { normal = { law = "template-spring"; }; }
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 /* Parameters are declared, not parsed: the core checks types and ranges against this table
@@ -26,7 +27,8 @@ static const gr_param_spec spec[] = {
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
 };
 
-/* One instance per use in a scenario (the particle chain, each wall's own chain). */
+/* One instance per use in a scenario (the particle chain, each wall's own chain). Its
+ * first members are the parameters in table order, so gr_params_copy can fill them. */
 typedef struct spring {
     double k, p;
     gr_normal_info info;      /* tells damping laws (tsuji) how F scales with delta */
@@ -36,23 +38,16 @@ static int create(const gr_params *prm, void **self, gr_diag *d)
 {
     double k = prm->v[P_K].num;
     /* the range in the table allows k = 0; a spring without stiffness is still a mistake.
-     * Messages start with prm->where so the user sees the scenario line. */
+     * gr_params_refuse starts the message with prm->where, the scenario line. */
     if (!(k > 0.0))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s: normal 'template-spring': 'k' must be > 0 "
-                           "(got %g)", prm->where ? prm->where : "?", k);
-    spring *s = malloc(sizeof *s);
-    if (!s)
-        return gr_diag_set(d, GR_ERR_NOMEM, "normal 'template-spring': out of memory");
-    s->k = k;
-    s->p = prm->v[P_EXPONENT].num;
-    s->info.exponent = s->p;
-    *self = s;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+        return gr_params_refuse(prm, d, GR_ERR_INVALID,
+                                "normal 'template-spring': 'k' must be > 0 (got %g)", k);
+    int rc = gr_params_copy(prm, sizeof(spring), self, d);   /* k and p; info zeroed */
+    if (rc == GR_OK) {
+        spring *s = *self;
+        s->info.exponent = s->p;
+    }
+    return rc;
 }
 
 /* Called once per batch of contacts (structure of arrays, see plugin.h). A normal law reads
@@ -86,24 +81,21 @@ static const void *extension(void *self, const char *name)
     return NULL;
 }
 
+/* The descriptor. GR_PLUGIN_INIT fills the ABI version and size of these headers, kind,
+ * name, version and summary; what is left out is 0 or NULL ("none"). */
 static const gr_plugin plugin = {
-    GR_PLUGIN_HEADER,               /* abi_major, abi_minor, struct_size of these headers */
-    .kind = GR_KIND_NORMAL,
-    .name = "template-spring",
-    .version = "1.0",
-    .summary = "template: power-law spring F = k delta^p",
+    GR_PLUGIN_INIT(GR_KIND_NORMAL, "template-spring", "1.0",
+                   "template: power-law spring F = k delta^p"),
     .params = spec,
     .state_size = 0,                /* no history per contact */
     .needs = 0,                     /* only the always-present geometry: delta */
     .provides = GR_PROVIDE_FN | GR_PROVIDE_KN,
     .create = create,
-    .destroy = destroy,
+    .destroy = gr_self_free,        /* self is one malloc'd block */
     .compute = compute,
     .extension = extension,
 };
 
-/* The one exported symbol (the build gives everything else hidden visibility). */
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &plugin : NULL;
-}
+/* The one exported symbol, gr_plugin_query, over this file's descriptors (the build gives
+ * everything else hidden visibility). */
+GR_PLUGIN_EXPORT(&plugin);

@@ -15,7 +15,7 @@
  * default direction and a positive speed runs the paper's way. In 3D, a normal along z has
  * no such rotation and gets t = (1, 0, 0).
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <float.h>
 #include <stdarg.h>
@@ -91,8 +91,7 @@ static int refuse(const gr_params *p, const char *name, gr_diag *d, const char *
     va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);
     va_end(ap);
-    return gr_diag_set(d, GR_ERR_INVALID, "%s%sboundary '%s': %s", p->where ? p->where : "",
-                       p->where ? ": " : "", name, what);
+    return gr_params_refuse(p, d, GR_ERR_INVALID, "boundary '%s': %s", name, what);
 }
 
 static double dot3(const double a[3], const double b[3])
@@ -181,9 +180,8 @@ static int check_count(const gr_params *p, const char *name, int want, gr_diag *
     if (p->dim != 2 && p->dim != 3)
         return refuse(p, name, d, "dimension must be 2 or 3 (got %d)", p->dim);
     if (p->n != want)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s%sboundary '%s': expected %d parameter "
-                           "values, got %d", p->where ? p->where : "", p->where ? ": " : "",
-                           name, want, p->n);
+        return gr_params_refuse(p, d, GR_ERR_PLUGIN, "boundary '%s': expected %d parameter "
+                                "values, got %d", name, want, p->n);
     return GR_OK;
 }
 
@@ -388,7 +386,6 @@ static const gr_boundary_ops plane_ops = {
     .struct_size = (uint32_t)sizeof(gr_boundary_ops),
     .contacts = plane_contacts,
     .outside = plane_outside,
-    .bounds = NULL,   /* an infinite plane has no extent to grid */
     .measure_length = plane_measure_length,
     .fixed = plane_fixed,
 };
@@ -401,45 +398,22 @@ static const void *plane_extension(void *self, const char *name)
     return NULL;
 }
 
-static void plane_destroy(void *self)
-{
-    free(self);
-}
-
 static const gr_plugin wall_plugin = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_BOUNDARY,
-    .name = "wall",
-    .version = "1.0.0",
-    .summary = "static plane (a line in 2D)",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, "wall", "1.0.0", "static plane (a line in 2D)"),
     .params = wall_spec,
     .create = wall_create,
-    .destroy = plane_destroy,
-    .compute = NULL,
+    .destroy = gr_self_free,
     .extension = plane_extension,
 };
 
 static const gr_plugin belt_plugin = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_BOUNDARY,
-    .name = "belt",
-    .version = "1.0.0",
-    .summary = "fixed plane whose surface runs along itself (constant, ramp, piecewise speed)",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, "belt", "1.0.0",
+                   "fixed plane whose surface runs along itself (constant, ramp, piecewise "
+                   "speed)"),
     .params = belt_spec,
     .create = belt_create,
-    .destroy = plane_destroy,
-    .compute = NULL,
+    .destroy = gr_self_free,
     .extension = plane_extension,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    switch (index) {
-    case 0:
-        return &wall_plugin;
-    case 1:
-        return &belt_plugin;
-    default:
-        return NULL;
-    }
-}
+GR_PLUGIN_EXPORT(&wall_plugin, &belt_plugin);

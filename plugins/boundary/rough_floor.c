@@ -20,9 +20,9 @@
  * Escape (outside): the centre lies below the profile's lowest point, which is the bottom
  * of the lowest sphere, or the sawtooth's base line. A particle that slipped through a gap
  * wider than its diameter falls until then. The profile's position is that of the latest
- * contacts() call, since outside() and bounds() receive no time.
+ * contacts() call, since outside() receives no time.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <float.h>
 #include <math.h>
@@ -87,8 +87,7 @@ static int refuse(const gr_params *p, gr_diag *d, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);
     va_end(ap);
-    return gr_diag_set(d, GR_ERR_INVALID, "%s%sboundary '" NAME "': %s",
-                       p->where ? p->where : "", p->where ? ": " : "", what);
+    return gr_params_refuse(p, d, GR_ERR_INVALID, "boundary '" NAME "': %s", what);
 }
 
 /* A parameter of the other profile, or of 3D in 2D, is a scenario mistake. */
@@ -253,9 +252,8 @@ static int rough_create(const gr_params *p, void **self, gr_diag *d)
     if (p->dim != 2 && p->dim != 3)
         return refuse(p, d, "dimension must be 2 or 3 (got %d)", p->dim);
     if (p->n != P_COUNT)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s%sboundary '" NAME "': expected %d parameter "
-                           "values, got %d", p->where ? p->where : "", p->where ? ": " : "",
-                           P_COUNT, p->n);
+        return gr_params_refuse(p, d, GR_ERR_PLUGIN, "boundary '" NAME "': expected %d "
+                                "parameter values, got %d", P_COUNT, p->n);
     rough *f = calloc(1, sizeof *f);
     if (!f)
         return gr_diag_set(d, GR_ERR_NOMEM, "boundary '" NAME "': out of memory");
@@ -448,25 +446,6 @@ static int rough_outside(void *self, const double *x, double r)
     return x[1] < lowest_point(self);
 }
 
-static void rough_bounds(void *self, double lo[3], double hi[3])
-{
-    const rough *f = self;
-    int spheres = f->profile == PROFILE_SPHERES;
-    double pad = spheres ? f->radius : 0.0;
-    double x_end = f->x_min + (spheres ? f->nx - 1 : f->nx) * f->spacing;
-    double z_end = spheres ? f->z_min + (f->nz - 1) * f->spacing : f->z_max;
-    double sx = f->v[0] * f->time, sz = f->v[2] * f->time;
-    lo[0] = f->x_min + sx - pad;
-    hi[0] = x_end + sx + pad;
-    lo[1] = lowest_point(f);
-    hi[1] = f->y + f->v[1] * f->time + (spheres ? f->dy_max + f->radius : f->tooth);
-    lo[2] = hi[2] = 0.0;
-    if (f->dim == 3) {
-        lo[2] = f->z_min + sz - pad;
-        hi[2] = z_end + sz + pad;
-    }
-}
-
 static double rough_measure_length(void *self)
 {
     return ((const rough *)self)->measure;
@@ -483,7 +462,6 @@ static const gr_boundary_ops rough_ops = {
     .struct_size = (uint32_t)sizeof(gr_boundary_ops),
     .contacts = rough_contacts,
     .outside = rough_outside,
-    .bounds = rough_bounds,
     .measure_length = rough_measure_length,
     .fixed = rough_fixed,
 };
@@ -497,19 +475,12 @@ static const void *rough_extension(void *self, const char *name)
 }
 
 static const gr_plugin rough_plugin = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_BOUNDARY,
-    .name = NAME,
-    .version = "1.0.0",
-    .summary = "rigid rough profile (fixed spheres or sawtooth), optionally translating",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, NAME, "1.0.0",
+                   "rigid rough profile (fixed spheres or sawtooth), optionally translating"),
     .params = rough_spec,
     .create = rough_create,
     .destroy = rough_destroy,
-    .compute = NULL,
     .extension = rough_extension,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &rough_plugin : NULL;
-}
+GR_PLUGIN_EXPORT(&rough_plugin);

@@ -26,7 +26,7 @@
  * ~1e-10. The integration is kept rather than those two formulas because it leans on
  * neither derivation, so their agreement tests all three.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
 #include <stdlib.h>
@@ -233,14 +233,13 @@ static int solve_alpha(double p, double e, double *alpha)
 
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    const char *w = p->where ? p->where : "", *sep = p->where ? ": " : "";
     double e = p->v[P_E].num, pe = p->normal_exponent;
     if (!(e >= 0.01 && e <= 1.0))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s%sdamping 'tsuji': 'e' = %g "
-                           "(must be in [0.01, 1])", w, sep, e);
+        return gr_params_refuse(p, d, GR_ERR_INVALID, "damping 'tsuji': 'e' = %g "
+                                "(must be in [0.01, 1])", e);
     if (!(pe >= 1.0 && pe <= 2.0))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s%sdamping 'tsuji': the normal law's exponent "
-                           "is %g (must be in [1, 2])", w, sep, pe);
+        return gr_params_refuse(p, d, GR_ERR_INVALID, "damping 'tsuji': the normal law's "
+                                "exponent is %g (must be in [1, 2])", pe);
     double alpha = 0.0;
     if (e < 1.0) {
         /* GSL must report, never abort; the core turns the handler off too */
@@ -248,9 +247,9 @@ static int create(const gr_params *p, void **self, gr_diag *d)
         int rc = solve_alpha(pe, e, &alpha);
         gsl_set_error_handler(old);
         if (rc != GSL_SUCCESS)
-            return gr_diag_set(d, GR_ERR_NUMERIC, "%s%sdamping 'tsuji': no damping constant "
-                               "found for e = %g, exponent %g (GSL: %s)", w, sep, e, pe,
-                               gsl_strerror(rc));
+            return gr_params_refuse(p, d, GR_ERR_NUMERIC, "damping 'tsuji': no damping "
+                                    "constant found for e = %g, exponent %g (GSL: %s)", e, pe,
+                                    gsl_strerror(rc));
     }
     tsuji *t = malloc(sizeof *t);
     if (!t)
@@ -258,11 +257,6 @@ static int create(const gr_params *p, void **self, gr_diag *d)
     t->alpha = alpha;
     *self = t;
     return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
 }
 
 static int compute(void *self, gr_contact_batch *b, gr_diag *d)
@@ -282,23 +276,15 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin plugin = {
-    GR_PLUGIN_HEADER,
-    GR_KIND_DAMPING,
-    "tsuji",
-    "1.0",
-    "speed-independent restitution: F_n += -alpha sqrt(m* kn) vn, alpha solved from e",
-    spec,
-    0,
-    GR_NEED_FN | GR_NEED_KN,
-    GR_PROVIDE_FN,
-    create,
-    destroy,
-    compute,
-    NULL,
-    0     /* state_size_2d (ABI 1.1): as state_size */
+    GR_PLUGIN_INIT(GR_KIND_DAMPING, "tsuji", "1.0",
+                   "speed-independent restitution: F_n += -alpha sqrt(m* kn) vn, alpha solved "
+                   "from e"),
+    .params = spec,
+    .needs = GR_NEED_FN | GR_NEED_KN,
+    .provides = GR_PROVIDE_FN,
+    .create = create,
+    .destroy = gr_self_free,
+    .compute = compute,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &plugin : NULL;
-}
+GR_PLUGIN_EXPORT(&plugin);

@@ -6,10 +6,9 @@
  * back while they separate; turning it off gives the textbook (attractive) damped
  * oscillator, for comparison with closed forms.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 
 enum { P_GAMMA, P_NO_TENSION };
 
@@ -21,30 +20,19 @@ static const gr_param_spec spec[] = {
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
 };
 
+/* a plain copy of the parameters, in spec order */
 typedef struct viscous {
     double gamma;
-    int no_tension;
+    double no_tension;   /* 0 or 1 */
 } viscous;
 
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
     double g = p->v[P_GAMMA].num;
     if (!(g >= 0.0))
-        return gr_diag_set(d, GR_ERR_INVALID,
-                           "%s%sdamping 'viscous': 'gamma_n' = %g (must be >= 0)",
-                           p->where ? p->where : "", p->where ? ": " : "", g);
-    viscous *v = malloc(sizeof *v);
-    if (!v)
-        return gr_diag_set(d, GR_ERR_NOMEM, "damping 'viscous': out of memory");
-    v->gamma = g;
-    v->no_tension = p->v[P_NO_TENSION].num != 0.0;
-    *self = v;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+        return gr_params_refuse(p, d, GR_ERR_INVALID,
+                                "damping 'viscous': 'gamma_n' = %g (must be >= 0)", g);
+    return gr_params_copy(p, sizeof(viscous), self, d);
 }
 
 /* Two loops rather than a test per contact, so each vectorises on its own. */
@@ -67,23 +55,14 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin plugin = {
-    GR_PLUGIN_HEADER,
-    GR_KIND_DAMPING,
-    "viscous",
-    "1.0",
-    "linear normal dashpot: F_n += -gamma_n vn, optionally clamped at 0",
-    spec,
-    0,
-    GR_NEED_FN,
-    GR_PROVIDE_FN,
-    create,
-    destroy,
-    compute,
-    NULL,
-    0     /* state_size_2d (ABI 1.1): as state_size */
+    GR_PLUGIN_INIT(GR_KIND_DAMPING, "viscous", "1.0",
+                   "linear normal dashpot: F_n += -gamma_n vn, optionally clamped at 0"),
+    .params = spec,
+    .needs = GR_NEED_FN,
+    .provides = GR_PROVIDE_FN,
+    .create = create,
+    .destroy = gr_self_free,
+    .compute = compute,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &plugin : NULL;
-}
+GR_PLUGIN_EXPORT(&plugin);

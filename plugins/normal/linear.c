@@ -3,9 +3,8 @@
  * The reference law for analytic checks: its contact time and, with a damping law, its
  * restitution have closed forms, so tests can tell a wrong chain from a wrong integrator.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
-#include <stdlib.h>
 #include <string.h>
 
 enum { P_KN };
@@ -16,7 +15,7 @@ static const gr_param_spec spec[] = {
 };
 
 typedef struct linear {
-    double k;
+    double k;   /* k_n: self is a plain copy of the parameters */
 } linear;
 
 static const gr_normal_info info = {1.0};
@@ -25,19 +24,9 @@ static int create(const gr_params *p, void **self, gr_diag *d)
 {
     double k = p->v[P_KN].num;
     if (!(k > 0.0))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s%snormal 'linear': 'k_n' = %g (must be > 0)",
-                           p->where ? p->where : "", p->where ? ": " : "", k);
-    linear *l = malloc(sizeof *l);
-    if (!l)
-        return gr_diag_set(d, GR_ERR_NOMEM, "normal 'linear': out of memory");
-    l->k = k;
-    *self = l;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+        return gr_params_refuse(p, d, GR_ERR_INVALID,
+                                "normal 'linear': 'k_n' = %g (must be > 0)", k);
+    return gr_params_copy(p, sizeof(linear), self, d);
 }
 
 static int compute(void *self, gr_contact_batch *b, gr_diag *d)
@@ -64,23 +53,13 @@ static const void *extension(void *self, const char *name)
 }
 
 static const gr_plugin plugin = {
-    GR_PLUGIN_HEADER,
-    GR_KIND_NORMAL,
-    "linear",
-    "1.0",
-    "linear spring: F = k_n delta",
-    spec,
-    0,
-    0,
-    GR_PROVIDE_FN | GR_PROVIDE_KN,
-    create,
-    destroy,
-    compute,
-    extension,
-    0     /* state_size_2d (ABI 1.1): as state_size */
+    GR_PLUGIN_INIT(GR_KIND_NORMAL, "linear", "1.0", "linear spring: F = k_n delta"),
+    .params = spec,
+    .provides = GR_PROVIDE_FN | GR_PROVIDE_KN,
+    .create = create,
+    .destroy = gr_self_free,
+    .compute = compute,
+    .extension = extension,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &plugin : NULL;
-}
+GR_PLUGIN_EXPORT(&plugin);

@@ -12,14 +12,14 @@
  * rolling to zero in one step (d(w_i - w_j)/dt = M / ieff for a torque pair +M on i, -M on j),
  * so the torque can stop a rotation but never reverse it.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 
+/* a plain copy of the parameters, in spec order */
 typedef struct model {
     double mu_r;
-    int clamp;
+    double clamp;   /* 0 or 1 */
 } model;
 
 /* A rolling part below this fraction of |w| is round-off of the projection of a pure twist;
@@ -42,25 +42,9 @@ static const gr_param_spec params[] = {
     {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
 };
 
-enum { P_MU_R, P_CLAMP, P_COUNT };
-
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    if (p->n < P_COUNT)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: rolling 'a': expected %d parameters, got %d",
-                           p->where ? p->where : "?", P_COUNT, p->n);
-    model *m = malloc(sizeof *m);
-    if (!m)
-        return gr_diag_set(d, GR_ERR_NOMEM, "rolling 'a': out of memory");
-    m->mu_r = p->v[P_MU_R].num;
-    m->clamp = p->v[P_CLAMP].num != 0.0;
-    *self = m;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+    return gr_params_copy(p, sizeof(model), self, d);
 }
 
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
@@ -147,23 +131,15 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_ROLLING,
-    .name = "a",
-    .version = "1.0.0",
-    .summary = "constant directional torque, M = -w_hat mu_r r* |F_n| (Ai et al. 2011 model A; "
-               "reference problem eq. 3), optionally clamped so it never reverses rolling",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "a", "1.0.0",
+                   "constant directional torque, M = -w_hat mu_r r* |F_n| (Ai et al. 2011 model "
+                   "A; reference problem eq. 3), optionally clamped so it never reverses rolling"),
     .params = params,
-    .state_size = 0,
     .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_INERTIA,
     .provides = GR_PROVIDE_TORQUE,
     .create = create,
-    .destroy = destroy,
+    .destroy = gr_self_free,
     .compute = compute,
-    .extension = NULL,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &descriptor : NULL;
-}
+GR_PLUGIN_EXPORT(&descriptor);

@@ -11,11 +11,11 @@
  *
  * Because M is linear in w the law needs no direction and no guard at rest: w = 0 gives 0.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 
+/* a plain copy of the parameters */
 typedef struct model {
     double mu_r;
 } model;
@@ -31,24 +31,9 @@ static const gr_param_spec params[] = {
     {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
 };
 
-enum { P_MU_R, P_COUNT };
-
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    if (p->n < P_COUNT)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: rolling 'b': expected %d parameters, got %d",
-                           p->where ? p->where : "?", P_COUNT, p->n);
-    model *m = malloc(sizeof *m);
-    if (!m)
-        return gr_diag_set(d, GR_ERR_NOMEM, "rolling 'b': out of memory");
-    m->mu_r = p->v[P_MU_R].num;
-    *self = m;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+    return gr_params_copy(p, sizeof(model), self, d);
 }
 
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
@@ -112,23 +97,15 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_ROLLING,
-    .name = "b",
-    .version = "1.0.0",
-    .summary = "viscous rolling torque, M = -mu_r r*^2 |F_n| w_roll (Ai et al. 2011 model B, "
-               "|v_w| = r* |w_roll|; mu_r in s/m)",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "b", "1.0.0",
+                   "viscous rolling torque, M = -mu_r r*^2 |F_n| w_roll (Ai et al. 2011 model "
+                   "B, |v_w| = r* |w_roll|; mu_r in s/m)"),
     .params = params,
-    .state_size = 0,
     .needs = GR_NEED_OMEGA | GR_NEED_FN,
     .provides = GR_PROVIDE_TORQUE,
     .create = create,
-    .destroy = destroy,
+    .destroy = gr_self_free,
     .compute = compute,
-    .extension = NULL,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &descriptor : NULL;
-}
+GR_PLUGIN_EXPORT(&descriptor);

@@ -30,11 +30,11 @@
  * plane and rescaled to its old length, as LAMMPS "rolling sds" does with its rolling
  * displacement; LIGGGHTS epsd keeps the vector unrotated.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 
+/* a plain copy of the parameters, in spec order */
 typedef struct model {
     double mu_r, damping, kr_factor;
 } model;
@@ -64,26 +64,9 @@ static const gr_param_spec params[] = {
     {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
 };
 
-enum { P_MU_R, P_DAMPING, P_KR_FACTOR, P_COUNT };
-
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    if (p->n < P_COUNT)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: rolling 'c': expected %d parameters, got %d",
-                           p->where ? p->where : "?", P_COUNT, p->n);
-    model *m = malloc(sizeof *m);
-    if (!m)
-        return gr_diag_set(d, GR_ERR_NOMEM, "rolling 'c': out of memory");
-    m->mu_r = p->v[P_MU_R].num;
-    m->damping = p->v[P_DAMPING].num;
-    m->kr_factor = p->v[P_KR_FACTOR].num;
-    *self = m;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+    return gr_params_copy(p, sizeof(model), self, d);
 }
 
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
@@ -213,23 +196,16 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_ROLLING,
-    .name = "c",
-    .version = "1.0.0",
-    .summary = "elastic-plastic spring-dashpot rolling torque (EPSD, Ai et al. 2011 model C): "
-               "spring k_r capped at mu_r r* |F_n|, viscous damping below the cap",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "c", "1.0.0",
+                   "elastic-plastic spring-dashpot rolling torque (EPSD, Ai et al. 2011 model "
+                   "C): spring k_r capped at mu_r r* |F_n|, viscous damping below the cap"),
     .params = params,
     .state_size = 3 * sizeof(double),
     .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_KN | GR_NEED_INERTIA,
     .provides = GR_PROVIDE_TORQUE,
     .create = create,
-    .destroy = destroy,
+    .destroy = gr_self_free,
     .compute = compute,
-    .extension = NULL,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &descriptor : NULL;
-}
+GR_PLUGIN_EXPORT(&descriptor);

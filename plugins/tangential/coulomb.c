@@ -31,7 +31,7 @@
  * falls with kt, which releases energy to the microslip at the shrinking rim (LAMMPS's
  * mindlin_rescale/force treats both directions the same way).
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <float.h>
 #include <math.h>
@@ -53,87 +53,56 @@ static const gr_param_spec spec[] = {
 
 typedef struct coulomb {
     double mu, kt, gamma_t;
-    int n_mat;
-    double *g8;    /* NULL for constant kt, else 8 G* per pair, row-major n_mat x n_mat */
+    gr_pair_table g8;   /* no table (v NULL) for constant kt, else 8 G* per material pair */
 } coulomb;
 
-static int invalid(const gr_params *p, gr_diag *d, const char *what, const char *mat,
-                   double value, const char *must)
+static int invalid(const gr_params *p, gr_diag *d, const char *what, double value,
+                   const char *must)
 {
-    const char *w = p->where ? p->where : "";
-    const char *sep = p->where ? ": " : "";
-    if (mat)
-        return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': material '%s' has "
-                           "%s = %g (must be %s)", w, sep, mat, what, value, must);
-    return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': '%s' = %g (must be %s)",
-                       w, sep, what, value, must);
+    return gr_params_refuse(p, d, GR_ERR_INVALID, "tangential 'coulomb': '%s' = %g (must be %s)",
+                            what, value, must);
 }
 
 static int check_scalars(const gr_params *p, gr_diag *d)
 {
     const gr_value *v = p->v;
     if (!(v[P_MU].num >= 0.0))
-        return invalid(p, d, "mu", NULL, v[P_MU].num, ">= 0");
+        return invalid(p, d, "mu", v[P_MU].num, ">= 0");
     if (!(v[P_KT].num >= 0.0))
-        return invalid(p, d, "kt", NULL, v[P_KT].num, ">= 0 (0 = Mindlin)");
+        return invalid(p, d, "kt", v[P_KT].num, ">= 0 (0 = Mindlin)");
     if (!(v[P_GAMMA_T].num >= 0.0))
-        return invalid(p, d, "gamma_t", NULL, v[P_GAMMA_T].num, ">= 0");
+        return invalid(p, d, "gamma_t", v[P_GAMMA_T].num, ">= 0");
     if (v[P_KT].num > 0.0 && v[P_E].given)
-        return invalid(p, d, "E", NULL, v[P_E].num, "unset when 'kt' > 0");
+        return invalid(p, d, "E", v[P_E].num, "unset when 'kt' > 0");
     if (v[P_KT].num > 0.0 && v[P_NU].given)
-        return invalid(p, d, "nu", NULL, v[P_NU].num, "unset when 'kt' > 0");
+        return invalid(p, d, "nu", v[P_NU].num, "unset when 'kt' > 0");
     if (v[P_E].given && !(v[P_E].num > 0.0))
-        return invalid(p, d, "E", NULL, v[P_E].num, "> 0");
+        return invalid(p, d, "E", v[P_E].num, "> 0");
     if (v[P_NU].given && !(v[P_NU].num > -1.0 && v[P_NU].num <= 0.5))
-        return invalid(p, d, "nu", NULL, v[P_NU].num, "in (-1, 0.5]");
+        return invalid(p, d, "nu", v[P_NU].num, "in (-1, 0.5]");
     return GR_OK;
 }
 
-/* Shear compliances c = 2 (2 - nu)(1 + nu) / E, so that 1/G* = c_i + c_j. */
-static int compliances(const gr_params *p, double *c, int n, gr_diag *d)
+/* Shear compliance c = 2 (2 - nu)(1 + nu) / E, so that 1/G* = c_i + c_j. */
+static double shear_compliance(double e, double nu)
 {
-    const gr_value *v = p->v;
-    for (int m = 0; m < n; m++) {
-        const gr_material *mat = m < p->n_materials ? &p->materials[m] : NULL;
-        const char *name = mat && mat->name ? mat->name : "?";
-        double e = v[P_E].given ? v[P_E].num : mat->young;
-        double nu = v[P_NU].given ? v[P_NU].num : mat->poisson;
-        if (!(e > 0.0))
-            return invalid(p, d, "E", name, e, "> 0");
-        if (!(nu > -1.0 && nu <= 0.5))
-            return invalid(p, d, "nu", name, nu, "in (-1, 0.5]");
-        c[m] = 2.0 * (2.0 - nu) * (1.0 + nu) / e;
-    }
-    return GR_OK;
+    return 2.0 * (2.0 - nu) * (1.0 + nu) / e;
 }
 
 static int mindlin_table(const gr_params *p, coulomb *c, gr_diag *d)
 {
-    const char *w = p->where ? p->where : "", *sep = p->where ? ": " : "";
     if (p->n_materials < 1 && !(p->v[P_E].given && p->v[P_NU].given))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s%stangential 'coulomb': 'kt' = 0 (Mindlin) "
-                           "needs materials, or both 'E' and 'nu'", w, sep);
-    int n = p->n_materials > 0 ? p->n_materials : 1;
-    double *comp = malloc((size_t)n * sizeof *comp);
-    c->g8 = malloc((size_t)n * (size_t)n * sizeof *c->g8);
-    if (!comp || !c->g8) {
-        free(comp);
-        return gr_diag_set(d, GR_ERR_NOMEM, "tangential 'coulomb': out of memory");
-    }
-    int rc = compliances(p, comp, n, d);
-    for (int a = 0; rc == GR_OK && a < n; a++)
-        for (int b = 0; b < n; b++)
-            c->g8[a * n + b] = 8.0 / (comp[a] + comp[b]);
-    free(comp);
-    c->n_mat = n;
-    return rc;
+        return gr_params_refuse(p, d, GR_ERR_INVALID, "tangential 'coulomb': 'kt' = 0 "
+                                "(Mindlin) needs materials, or both 'E' and 'nu'");
+    return gr_pair_table_create(&c->g8, p, "tangential 'coulomb'", P_E, P_NU, shear_compliance,
+                                8.0, d);
 }
 
 static void destroy(void *self)
 {
     coulomb *c = self;
     if (c)
-        free(c->g8);
+        gr_pair_table_free(&c->g8);
     free(c);
 }
 
@@ -208,7 +177,7 @@ static inline double stiffness(const coulomb *c, const gr_contact_batch *b, size
 {
     if (!mindlin)
         return c->kt;
-    return c->g8[b->mi[k] * c->n_mat + b->mj[k]] * sqrt(b->reff[k] * b->delta[k]);
+    return c->g8.v[b->mi[k] * c->g8.n + b->mj[k]] * sqrt(b->reff[k] * b->delta[k]);
 }
 
 static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
@@ -301,14 +270,14 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
     /* the common 2D case, one material and coulomb the only slot with history, gets a
      * literal stride: GCC vectorises that loop, not the one with a run-time stride */
     const size_t own = 2 * sizeof(double);
-    if (b->dim == 2 && c->g8 && c->n_mat == 1 && b->state_stride == own)
-        compute2_fast(b->n, c->g8[0], c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,
+    if (b->dim == 2 && c->g8.v && c->g8.n == 1 && b->state_stride == own)
+        compute2_fast(b->n, c->g8.v[0], c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,
                       b->nrm[0], b->nrm[1], b->vt[0], b->vt[1], b->ft[0], b->ft[1], b->state);
-    else if (b->dim == 2 && c->g8)
+    else if (b->dim == 2 && c->g8.v)
         compute2(c, b, 1);
     else if (b->dim == 2)
         compute2(c, b, 0);
-    else if (c->g8)
+    else if (c->g8.v)
         compute3(c, b, 1);
     else
         compute3(c, b, 0);
@@ -316,23 +285,16 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin plugin = {
-    GR_PLUGIN_HEADER,
-    GR_KIND_TANGENTIAL,
-    "coulomb",
-    "1.2",
-    "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot",
-    spec,
-    4 * sizeof(double),   /* s, and the last kt of a Mindlin contact */
-    GR_NEED_VT | GR_NEED_FN | GR_NEED_MATERIAL,
-    GR_PROVIDE_FT,
-    create,
-    destroy,
-    compute,
-    NULL,
-    2 * sizeof(double)    /* 2D: the signed spring length and the last kt */
+    GR_PLUGIN_INIT(GR_KIND_TANGENTIAL, "coulomb", "1.2",
+                   "Coulomb friction with a history spring (constant or Mindlin kt) and dashpot"),
+    .params = spec,
+    .state_size = 4 * sizeof(double),    /* s, and the last kt of a Mindlin contact */
+    .needs = GR_NEED_VT | GR_NEED_FN | GR_NEED_MATERIAL,
+    .provides = GR_PROVIDE_FT,
+    .create = create,
+    .destroy = destroy,
+    .compute = compute,
+    .state_size_2d = 2 * sizeof(double), /* 2D: the signed spring length and the last kt */
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &plugin : NULL;
-}
+GR_PLUGIN_EXPORT(&plugin);
