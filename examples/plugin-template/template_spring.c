@@ -15,12 +15,13 @@
 
 /* Parameters are declared, not parsed: the core checks types and ranges against this table
  * and reports errors in the scenario's words ("x.cfg:7: normal 'template-spring': 'p' must
- * be in [1, 2] (got 3)"). create() receives the values in table order. min > max would mean
- * "no bound"; INFINITY is an open upper end. */
+ * be in [1, 2] (got 3)"). create() receives the values in table order. Bounds are
+ * inclusive; GR_UNBOUNDED (or -GR_UNBOUNDED for min) leaves that side open, and the last
+ * field takes GR_PARAM_* bits (GR_PARAM_REQUIRED: the scenario must give the value). */
 enum { P_K, P_EXPONENT };
 
 static const gr_param_spec spec[] = {
-    {"k", GR_PARAM_DOUBLE, "N/m^p", 1.0e5, NULL, 0.0, INFINITY,
+    {"k", GR_PARAM_DOUBLE, "N/m^p", 1.0e5, NULL, 0.0, GR_UNBOUNDED,
      "stiffness: F = k delta^p (> 0)", 0},
     {"p", GR_PARAM_DOUBLE, "1", 1.0, NULL, 1.0, 2.0,
      "exponent: 1 a linear spring, 1.5 the Hertz exponent", 0},

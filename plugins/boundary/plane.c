@@ -17,7 +17,6 @@
  */
 #include <granite/plugin_util.h>
 
-#include <float.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdlib.h>
@@ -41,21 +40,19 @@ typedef struct plane {
 /* ---- parameters ------------------------------------------------------------------------ */
 
 /* Optional vectors default to the empty list (def_str ""): NULL would make them required. */
-#define NOB 1.0, 0.0   /* min > max: no bound */
-
 enum { P_POINT, P_NORMAL, P_TANGENT, P_MEASURE, P_WALL_COUNT };
 enum { P_DIRECTION = P_WALL_COUNT, P_SPEED, P_PROFILE, P_T0, P_RAMP, P_TIMES, P_SPEEDS,
        P_BELT_COUNT };
 
 #define PLANE_SPECS                                                                          \
-    [P_POINT] = {"point", GR_PARAM_VECTOR, "m", 0, NULL, NOB,                                \
+    [P_POINT] = {"point", GR_PARAM_VECTOR, "m", 0, NULL, GR_NO_BOUNDS,                       \
                  "a point of the plane (dim components)", 1},                                \
-    [P_NORMAL] = {"normal", GR_PARAM_VECTOR, "1", 0, NULL, NOB,                              \
+    [P_NORMAL] = {"normal", GR_PARAM_VECTOR, "1", 0, NULL, GR_NO_BOUNDS,                     \
                   "normal pointing into the material (dim components, normalised)", 1},      \
-    [P_TANGENT] = {"tangent", GR_PARAM_VECTOR, "1", 0, "", NOB,                              \
+    [P_TANGENT] = {"tangent", GR_PARAM_VECTOR, "1", 0, "", GR_NO_BOUNDS,                     \
                    "shear-stress direction along the wall, projected onto the plane; "       \
                    "default (n_y, -n_x[, 0]), (1, 0, 0) for a 3D normal along z", 0},        \
-    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,              \
+    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,              \
                    "length the normal force is spread over for stresses; 0: height of the "  \
                    "highest contact (side walls)", 0}
 
@@ -66,19 +63,19 @@ static const gr_param_spec wall_spec[] = {
 
 static const gr_param_spec belt_spec[] = {
     PLANE_SPECS,
-    [P_DIRECTION] = {"direction", GR_PARAM_VECTOR, "1", 0, "", NOB,
+    [P_DIRECTION] = {"direction", GR_PARAM_VECTOR, "1", 0, "", GR_NO_BOUNDS,
                      "direction the surface runs, projected onto the plane and normalised; "
                      "default: tangent", 0},
-    [P_SPEED] = {"speed", GR_PARAM_DOUBLE, "m/s", 0, NULL, NOB,
+    [P_SPEED] = {"speed", GR_PARAM_DOUBLE, "m/s", 0, NULL, GR_NO_BOUNDS,
                  "surface speed (constant profile) or final speed (ramp)", 0},
-    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "constant", NOB,
+    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "constant", GR_NO_BOUNDS,
                    "speed over time: constant, ramp or piecewise", 0},
-    [P_T0] = {"t0", GR_PARAM_DOUBLE, "s", 0, NULL, NOB, "ramp: time the ramp starts", 0},
-    [P_RAMP] = {"ramp_time", GR_PARAM_DOUBLE, "s", 0, NULL, 0, DBL_MAX,
+    [P_T0] = {"t0", GR_PARAM_DOUBLE, "s", 0, NULL, GR_NO_BOUNDS, "ramp: time the ramp starts", 0},
+    [P_RAMP] = {"ramp_time", GR_PARAM_DOUBLE, "s", 0, NULL, 0, GR_UNBOUNDED,
                 "ramp: time to reach speed (0: a step at t0)", 0},
-    [P_TIMES] = {"times", GR_PARAM_VECTOR, "s", 0, "", NOB,
+    [P_TIMES] = {"times", GR_PARAM_VECTOR, "s", 0, "", GR_NO_BOUNDS,
                  "piecewise: strictly increasing knot times", 0},
-    [P_SPEEDS] = {"speeds", GR_PARAM_VECTOR, "m/s", 0, "", NOB,
+    [P_SPEEDS] = {"speeds", GR_PARAM_VECTOR, "m/s", 0, "", GR_NO_BOUNDS,
                   "piecewise: speed at each knot; linear between, held outside", 0},
     [P_BELT_COUNT] = {0},
 };

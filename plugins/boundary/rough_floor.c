@@ -24,7 +24,6 @@
  */
 #include <granite/plugin_util.h>
 
-#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -47,34 +46,35 @@ typedef struct rough {
 
 /* ---- parameters ------------------------------------------------------------------------ */
 
-#define NOB 1.0, 0.0   /* min > max: no bound */
-
 enum { P_RADIUS, P_SPACING, P_XMIN, P_XMAX, P_Y, P_ZMIN, P_ZMAX, P_JITTER, P_SEED, P_VELOCITY,
        P_PROFILE, P_TOOTH, P_MEASURE, P_COUNT };
 
 static const gr_param_spec rough_spec[] = {
-    [P_RADIUS] = {"radius", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,
+    [P_RADIUS] = {"radius", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
                   "spheres: radius of the fixed spheres (> 0)", 0},
-    [P_SPACING] = {"spacing", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,
-                   "distance between sphere centres, or tooth length (> 0)", 1},
-    [P_XMIN] = {"x_min", GR_PARAM_DOUBLE, "m", 0, NULL, NOB, "first sphere / tooth start", 1},
-    [P_XMAX] = {"x_max", GR_PARAM_DOUBLE, "m", 0, NULL, NOB,
-                "end of the profile (the last whole sphere or tooth that fits)", 1},
-    [P_Y] = {"y", GR_PARAM_DOUBLE, "m", 0, NULL, NOB,
+    [P_SPACING] = {"spacing", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
+                   "distance between sphere centres, or tooth length (> 0)",
+                   GR_PARAM_REQUIRED | GR_PARAM_MIN_EXCLUSIVE},
+    [P_XMIN] = {"x_min", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS, "first sphere / tooth start",
+                GR_PARAM_REQUIRED},
+    [P_XMAX] = {"x_max", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS,
+                "end of the profile (the last whole sphere or tooth that fits)",
+                GR_PARAM_REQUIRED},
+    [P_Y] = {"y", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS,
              "height of the sphere centres, or the sawtooth's base line", 0},
-    [P_ZMIN] = {"z_min", GR_PARAM_DOUBLE, "m", 0, NULL, NOB, "3D only: start along z", 0},
-    [P_ZMAX] = {"z_max", GR_PARAM_DOUBLE, "m", 0, NULL, NOB, "3D only: end along z", 0},
-    [P_JITTER] = {"jitter", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,
+    [P_ZMIN] = {"z_min", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS, "3D only: start along z", 0},
+    [P_ZMAX] = {"z_max", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS, "3D only: end along z", 0},
+    [P_JITTER] = {"jitter", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
                   "spheres: each height offset uniformly in [-jitter, jitter]", 0},
     [P_SEED] = {"seed", GR_PARAM_INT, "1", 1, NULL, 0, 9007199254740991.0,
                 "seed of the jitter (splitmix64, deterministic)", 0},
-    [P_VELOCITY] = {"velocity", GR_PARAM_VECTOR, "m/s", 0, "", NOB,
+    [P_VELOCITY] = {"velocity", GR_PARAM_VECTOR, "m/s", 0, "", GR_NO_BOUNDS,
                     "the whole profile translates at this velocity (dim components)", 0},
-    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "spheres", NOB,
+    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "spheres", GR_NO_BOUNDS,
                    "spheres or sawtooth", 0},
-    [P_TOOTH] = {"tooth_height", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,
+    [P_TOOTH] = {"tooth_height", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
                  "sawtooth: height of each tooth (> 0)", 0},
-    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,
+    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
                    "length the normal force is spread over for stresses; default "
                    "x_max - x_min", 0},
     [P_COUNT] = {0},

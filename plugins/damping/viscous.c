@@ -13,7 +13,7 @@
 enum { P_GAMMA, P_NO_TENSION };
 
 static const gr_param_spec spec[] = {
-    {"gamma_n", GR_PARAM_DOUBLE, "N s/m", 0.0, NULL, 0.0, -1.0,
+    {"gamma_n", GR_PARAM_DOUBLE, "N s/m", 0.0, NULL, 0.0, GR_UNBOUNDED,
      "normal dashpot coefficient (>= 0)", 0},
     {"no_tension", GR_PARAM_BOOL, "1", 1.0, NULL, 0.0, 1.0,
      "clamp the normal force at >= 0 (never attractive)", 0},

@@ -10,7 +10,8 @@
 enum { P_KN };
 
 static const gr_param_spec spec[] = {
-    {"k_n", GR_PARAM_DOUBLE, "N/m", 1e5, NULL, 0.0, -1.0, "normal spring stiffness (> 0)", 0},
+    {"k_n", GR_PARAM_DOUBLE, "N/m", 1e5, NULL, 0.0, GR_UNBOUNDED,
+     "normal spring stiffness (> 0)", 0},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
 };
 

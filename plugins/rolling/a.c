@@ -27,7 +27,7 @@ typedef struct model {
 #define ROLL_EPS2 1e-24
 
 static const gr_param_spec params[] = {
-    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, INFINITY,
+    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, GR_UNBOUNDED,
      "rolling resistance coefficient, tan of the steepest incline a sphere rests on "
      "(0.364 = tan 20 deg, the reference problem). The torque magnitude is "
      "mu_r * r* * |F_n| with r* = r_i r_j / (r_i + r_j) (r_i at a wall); 0 turns the law off.",

@@ -21,13 +21,13 @@ typedef struct model {
 } model;
 
 static const gr_param_spec params[] = {
-    {"mu_r", GR_PARAM_DOUBLE, "s/m", 0.0, NULL, 0.0, INFINITY,
+    {"mu_r", GR_PARAM_DOUBLE, "s/m", 0.0, NULL, 0.0, GR_UNBOUNDED,
      "viscous rolling resistance coefficient. Torque M = -mu_r r*^2 |F_n| w_roll, i.e. "
      "mu_r r* |F_n| |v_w| against the rolling direction with |v_w| = r* |w_roll| the speed of "
      "the contact point due to rotation (r* = r_i r_j / (r_i + r_j), r_i at a wall); hence "
      "the unit s/m, and no default: unlike tan(psi) of models a and c it has no geometric "
      "meaning. The explicit update damps monotonically while mu_r r*^2 |F_n| dt / ieff < 1.",
-     1},
+     GR_PARAM_REQUIRED},
     {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
 };
 

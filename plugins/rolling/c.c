@@ -43,7 +43,7 @@ typedef struct model {
 #define IR_PER_IEFF 3.5
 
 static const gr_param_spec params[] = {
-    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, INFINITY,
+    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, GR_UNBOUNDED,
      "rolling resistance coefficient, tan of the steepest incline a sphere rests on "
      "(0.364 = tan 20 deg). The spring torque saturates at the full-mobilisation torque "
      "mu_r r* |F_n| (r* = r_i r_j / (r_i + r_j), r_i at a wall), and it sets the rolling "
@@ -56,7 +56,7 @@ static const gr_param_spec params[] = {
      "model C). I_r = 3.5 ieff, the moment of inertia about the contact point of Ai et al., "
      "exact for solid spheres.",
      0},
-    {"kr_factor", GR_PARAM_DOUBLE, "1", 2.25, NULL, 0.0, INFINITY,
+    {"kr_factor", GR_PARAM_DOUBLE, "1", 2.25, NULL, 0.0, GR_UNBOUNDED,
      "prefactor of the rolling stiffness k_r = kr_factor k_n mu_r^2 r*^2. 2.25 is Ai et al.'s "
      "value, stated for 3D (LIGGGHTS epsd uses it in 2D too); no 2D value was found in the "
      "literature checked, so set it here for discs if you have one.",
