@@ -108,7 +108,7 @@ static inline int gr_params_copy(const gr_params *p, size_t size, void **self, g
     if (p->n < entries)   /* the core always passes the whole table: a caller's bug */
         return gr_params_refuse(p, d, GR_ERR_PLUGIN, "expected %d parameter values, got %d",
                                 entries, p->n);
-    double *v = calloc(1, size > 0 ? size : 1);
+    double *v = (double *)calloc(1, size > 0 ? size : 1);
     if (!v)
         return gr_params_refuse(p, d, GR_ERR_NOMEM, "out of memory");
     for (size_t k = 0; k < size / sizeof *v && k < (size_t)p->n; k++)
@@ -188,8 +188,8 @@ static inline int gr_pair_table_create(gr_pair_table *t, const gr_params *p, con
     if (rc != GR_OK)
         return rc;
     int n = p->n_materials > 0 ? p->n_materials : 1;
-    double *c = malloc((size_t)n * sizeof *c);
-    double *v = malloc((size_t)n * (size_t)n * sizeof *v);
+    double *c = (double *)malloc((size_t)n * sizeof *c);   /* casts: also C++ */
+    double *v = (double *)malloc((size_t)n * (size_t)n * sizeof *v);
     if (!c || !v)
         rc = gr_diag_set(d, GR_ERR_NOMEM, "%s: out of memory", who);
     for (int m = 0; rc == GR_OK && m < n; m++) {
