@@ -123,12 +123,13 @@ static void install_prefix(void)
 {
     free(sh_ok("cmake --install", "'%s' --install '%s' --prefix '%s'", cmake, GR_BINARY_DIR,
                at("p")));
-    const char *files[] = {"p/include/granite/plugin.h", "p/include/granite/granite.h",
+    const char *files[] = {"p/include/granite/plugin.h", "p/include/granite/plugin_util.h",
+                           "p/include/granite/granite.h",
                            "p/bin/granite", "p/lib/libgranite.so", "p/lib/pkgconfig/granite.pc",
                            "p/lib/cmake/granite/graniteConfig.cmake",
                            "p/lib/cmake/granite/graniteConfigVersion.cmake",
                            "p/lib/cmake/granite/graniteTargets.cmake",
-                           "p/lib/granite/plugins/gr_contact_hertz.so",
+                           "p/lib/granite/plugins/gr_normal_hertz.so",
                            "p/lib/granite/plugins/gr_boundary_plane.so"};
     for (size_t k = 0; k < sizeof files / sizeof *files; k++)
         must_exist(at(files[k]));
@@ -242,7 +243,7 @@ static void installed_cli_runs_template(void)
     snprintf(want, sizeof want, "template-spring 1.0  %s/template_spring.so", b);
     must_contain("the template resolved from GRANITE_PLUGIN_PATH", out, want);
     /* bundled plugins of the installed binary come from its own prefix, not the build */
-    snprintf(want, sizeof want, "%s/lib/granite/plugins/gr_contact_tsuji.so", p);
+    snprintf(want, sizeof want, "%s/lib/granite/plugins/gr_damping_tsuji.so", p);
     must_contain("bundled plugins relative to the install", out, want);
     if (strstr(out, GR_BINARY_DIR))
         fail_msg("the installed granite used the build tree:\n%s", out);
@@ -322,12 +323,14 @@ static void bundled_plugins_pass(void **state)
 {
     (void)state;
     const char *files[][2] = {
-        {"contact_hertz", ""}, {"contact_linear", ""}, {"contact_tsuji", ""},
-        {"contact_viscous", ""}, {"contact_coulomb", ""}, {"rolling_a", ""},
+        {"normal_hertz", ""}, {"normal_linear", ""}, {"damping_tsuji", ""},
+        {"damping_viscous", ""}, {"tangential_coulomb", ""}, {"rolling_a", ""},
         {"rolling_b", ""}, {"rolling_c", ""}, {"boundary_plane", ""},
-        /* the rough floor's defaults describe no profile (radius 0): give one */
-        {"boundary_rough_floor", " --params 'radius = 0.01; spacing = 0.02; x_min = -0.1; "
-                                 "x_max = 0.1; y = 0.0'"},
+        /* the rough floor's defaults describe no profile (radius 0): give one. It spans the
+         * box plugin-check spreads its particles over (+-2 m, since ABI 1.2 retired the
+         * boundary's bounds op that placed them), so the contacts check sees hits */
+        {"boundary_rough_floor", " --params 'radius = 0.3; spacing = 0.5; x_min = -2.0; "
+                                 "x_max = 2.0; y = 0.0'"},
     };
     for (size_t k = 0; k < sizeof files / sizeof *files; k++) {
         char args[1024], *out;

@@ -15,9 +15,8 @@
  * default direction and a positive speed runs the paper's way. In 3D, a normal along z has
  * no such rotation and gets t = (1, 0, 0).
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
-#include <float.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdlib.h>
@@ -41,21 +40,19 @@ typedef struct plane {
 /* ---- parameters ------------------------------------------------------------------------ */
 
 /* Optional vectors default to the empty list (def_str ""): NULL would make them required. */
-#define NOB 1.0, 0.0   /* min > max: no bound */
-
 enum { P_POINT, P_NORMAL, P_TANGENT, P_MEASURE, P_WALL_COUNT };
 enum { P_DIRECTION = P_WALL_COUNT, P_SPEED, P_PROFILE, P_T0, P_RAMP, P_TIMES, P_SPEEDS,
        P_BELT_COUNT };
 
 #define PLANE_SPECS                                                                          \
-    [P_POINT] = {"point", GR_PARAM_VECTOR, "m", 0, NULL, NOB,                                \
+    [P_POINT] = {"point", GR_PARAM_VECTOR, "m", 0, NULL, GR_NO_BOUNDS,                       \
                  "a point of the plane (dim components)", 1},                                \
-    [P_NORMAL] = {"normal", GR_PARAM_VECTOR, "1", 0, NULL, NOB,                              \
+    [P_NORMAL] = {"normal", GR_PARAM_VECTOR, "1", 0, NULL, GR_NO_BOUNDS,                     \
                   "normal pointing into the material (dim components, normalised)", 1},      \
-    [P_TANGENT] = {"tangent", GR_PARAM_VECTOR, "1", 0, "", NOB,                              \
+    [P_TANGENT] = {"tangent", GR_PARAM_VECTOR, "1", 0, "", GR_NO_BOUNDS,                     \
                    "shear-stress direction along the wall, projected onto the plane; "       \
                    "default (n_y, -n_x[, 0]), (1, 0, 0) for a 3D normal along z", 0},        \
-    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, DBL_MAX,              \
+    [P_MEASURE] = {"measure_length", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,              \
                    "length the normal force is spread over for stresses; 0: height of the "  \
                    "highest contact (side walls)", 0}
 
@@ -66,19 +63,19 @@ static const gr_param_spec wall_spec[] = {
 
 static const gr_param_spec belt_spec[] = {
     PLANE_SPECS,
-    [P_DIRECTION] = {"direction", GR_PARAM_VECTOR, "1", 0, "", NOB,
+    [P_DIRECTION] = {"direction", GR_PARAM_VECTOR, "1", 0, "", GR_NO_BOUNDS,
                      "direction the surface runs, projected onto the plane and normalised; "
                      "default: tangent", 0},
-    [P_SPEED] = {"speed", GR_PARAM_DOUBLE, "m/s", 0, NULL, NOB,
+    [P_SPEED] = {"speed", GR_PARAM_DOUBLE, "m/s", 0, NULL, GR_NO_BOUNDS,
                  "surface speed (constant profile) or final speed (ramp)", 0},
-    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "constant", NOB,
+    [P_PROFILE] = {"profile", GR_PARAM_STRING, "1", 0, "constant", GR_NO_BOUNDS,
                    "speed over time: constant, ramp or piecewise", 0},
-    [P_T0] = {"t0", GR_PARAM_DOUBLE, "s", 0, NULL, NOB, "ramp: time the ramp starts", 0},
-    [P_RAMP] = {"ramp_time", GR_PARAM_DOUBLE, "s", 0, NULL, 0, DBL_MAX,
+    [P_T0] = {"t0", GR_PARAM_DOUBLE, "s", 0, NULL, GR_NO_BOUNDS, "ramp: time the ramp starts", 0},
+    [P_RAMP] = {"ramp_time", GR_PARAM_DOUBLE, "s", 0, NULL, 0, GR_UNBOUNDED,
                 "ramp: time to reach speed (0: a step at t0)", 0},
-    [P_TIMES] = {"times", GR_PARAM_VECTOR, "s", 0, "", NOB,
+    [P_TIMES] = {"times", GR_PARAM_VECTOR, "s", 0, "", GR_NO_BOUNDS,
                  "piecewise: strictly increasing knot times", 0},
-    [P_SPEEDS] = {"speeds", GR_PARAM_VECTOR, "m/s", 0, "", NOB,
+    [P_SPEEDS] = {"speeds", GR_PARAM_VECTOR, "m/s", 0, "", GR_NO_BOUNDS,
                   "piecewise: speed at each knot; linear between, held outside", 0},
     [P_BELT_COUNT] = {0},
 };
@@ -91,8 +88,7 @@ static int refuse(const gr_params *p, const char *name, gr_diag *d, const char *
     va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);
     va_end(ap);
-    return gr_diag_set(d, GR_ERR_INVALID, "%s%sboundary '%s': %s", p->where ? p->where : "",
-                       p->where ? ": " : "", name, what);
+    return gr_params_refuse(p, d, GR_ERR_INVALID, "boundary '%s': %s", name, what);
 }
 
 static double dot3(const double a[3], const double b[3])
@@ -181,9 +177,8 @@ static int check_count(const gr_params *p, const char *name, int want, gr_diag *
     if (p->dim != 2 && p->dim != 3)
         return refuse(p, name, d, "dimension must be 2 or 3 (got %d)", p->dim);
     if (p->n != want)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s%sboundary '%s': expected %d parameter "
-                           "values, got %d", p->where ? p->where : "", p->where ? ": " : "",
-                           name, want, p->n);
+        return gr_params_refuse(p, d, GR_ERR_PLUGIN, "boundary '%s': expected %d parameter "
+                                "values, got %d", name, want, p->n);
     return GR_OK;
 }
 
@@ -388,7 +383,6 @@ static const gr_boundary_ops plane_ops = {
     .struct_size = (uint32_t)sizeof(gr_boundary_ops),
     .contacts = plane_contacts,
     .outside = plane_outside,
-    .bounds = NULL,   /* an infinite plane has no extent to grid */
     .measure_length = plane_measure_length,
     .fixed = plane_fixed,
 };
@@ -401,45 +395,22 @@ static const void *plane_extension(void *self, const char *name)
     return NULL;
 }
 
-static void plane_destroy(void *self)
-{
-    free(self);
-}
-
 static const gr_plugin wall_plugin = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_BOUNDARY,
-    .name = "wall",
-    .version = "1.0.0",
-    .summary = "static plane (a line in 2D)",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, "wall", "1.0.0", "static plane (a line in 2D)"),
     .params = wall_spec,
     .create = wall_create,
-    .destroy = plane_destroy,
-    .compute = NULL,
+    .destroy = gr_self_free,
     .extension = plane_extension,
 };
 
 static const gr_plugin belt_plugin = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_BOUNDARY,
-    .name = "belt",
-    .version = "1.0.0",
-    .summary = "fixed plane whose surface runs along itself (constant, ramp, piecewise speed)",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, "belt", "1.0.0",
+                   "fixed plane whose surface runs along itself (constant, ramp, piecewise "
+                   "speed)"),
     .params = belt_spec,
     .create = belt_create,
-    .destroy = plane_destroy,
-    .compute = NULL,
+    .destroy = gr_self_free,
     .extension = plane_extension,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    switch (index) {
-    case 0:
-        return &wall_plugin;
-    case 1:
-        return &belt_plugin;
-    default:
-        return NULL;
-    }
-}
+GR_PLUGIN_EXPORT(&wall_plugin, &belt_plugin);

@@ -30,11 +30,11 @@
  * plane and rescaled to its old length, as LAMMPS "rolling sds" does with its rolling
  * displacement; LIGGGHTS epsd keeps the vector unrotated.
  */
-#include <granite/plugin.h>
+#include <granite/plugin_util.h>
 
 #include <math.h>
-#include <stdlib.h>
 
+/* a plain copy of the parameters, in spec order */
 typedef struct model {
     double mu_r, damping, kr_factor;
 } model;
@@ -43,7 +43,7 @@ typedef struct model {
 #define IR_PER_IEFF 3.5
 
 static const gr_param_spec params[] = {
-    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, INFINITY,
+    {"mu_r", GR_PARAM_DOUBLE, "1", 0.364, NULL, 0.0, GR_UNBOUNDED,
      "rolling resistance coefficient, tan of the steepest incline a sphere rests on "
      "(0.364 = tan 20 deg). The spring torque saturates at the full-mobilisation torque "
      "mu_r r* |F_n| (r* = r_i r_j / (r_i + r_j), r_i at a wall), and it sets the rolling "
@@ -56,7 +56,7 @@ static const gr_param_spec params[] = {
      "model C). I_r = 3.5 ieff, the moment of inertia about the contact point of Ai et al., "
      "exact for solid spheres.",
      0},
-    {"kr_factor", GR_PARAM_DOUBLE, "1", 2.25, NULL, 0.0, INFINITY,
+    {"kr_factor", GR_PARAM_DOUBLE, "1", 2.25, NULL, 0.0, GR_UNBOUNDED,
      "prefactor of the rolling stiffness k_r = kr_factor k_n mu_r^2 r*^2. 2.25 is Ai et al.'s "
      "value, stated for 3D (LIGGGHTS epsd uses it in 2D too); no 2D value was found in the "
      "literature checked, so set it here for discs if you have one.",
@@ -64,26 +64,9 @@ static const gr_param_spec params[] = {
     {NULL, GR_PARAM_DOUBLE, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0},
 };
 
-enum { P_MU_R, P_DAMPING, P_KR_FACTOR, P_COUNT };
-
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    if (p->n < P_COUNT)
-        return gr_diag_set(d, GR_ERR_PLUGIN, "%s: rolling 'c': expected %d parameters, got %d",
-                           p->where ? p->where : "?", P_COUNT, p->n);
-    model *m = malloc(sizeof *m);
-    if (!m)
-        return gr_diag_set(d, GR_ERR_NOMEM, "rolling 'c': out of memory");
-    m->mu_r = p->v[P_MU_R].num;
-    m->damping = p->v[P_DAMPING].num;
-    m->kr_factor = p->v[P_KR_FACTOR].num;
-    *self = m;
-    return GR_OK;
-}
-
-static void destroy(void *self)
-{
-    free(self);
+    return gr_params_copy(p, sizeof(model), self, d);
 }
 
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
@@ -213,23 +196,16 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_HEADER,
-    .kind = GR_KIND_ROLLING,
-    .name = "c",
-    .version = "1.0.0",
-    .summary = "elastic-plastic spring-dashpot rolling torque (EPSD, Ai et al. 2011 model C): "
-               "spring k_r capped at mu_r r* |F_n|, viscous damping below the cap",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "c", "1.0.0",
+                   "elastic-plastic spring-dashpot rolling torque (EPSD, Ai et al. 2011 model "
+                   "C): spring k_r capped at mu_r r* |F_n|, viscous damping below the cap"),
     .params = params,
     .state_size = 3 * sizeof(double),
     .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_KN | GR_NEED_INERTIA,
     .provides = GR_PROVIDE_TORQUE,
     .create = create,
-    .destroy = destroy,
+    .destroy = gr_self_free,
     .compute = compute,
-    .extension = NULL,
 };
 
-GR_EXPORT const gr_plugin *gr_plugin_query(uint32_t index)
-{
-    return index == 0 ? &descriptor : NULL;
-}
+GR_PLUGIN_EXPORT(&descriptor);
