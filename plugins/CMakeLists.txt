@@ -27,12 +27,6 @@ foreach(src ${GR_PLUGIN_SOURCES})
   gr_add_plugin(${room}_${stem} ${src} ${GSL_LIB} ${GSLCBLAS_LIB})
 endforeach()
 
-# The plugin authors' helpers go beside plugin.h. This rule belongs with plugin.h's in
-# core/CMakeLists.txt and moves there; it is here meanwhile so an install has what the
-# template includes. Installing the file twice once both exist is harmless.
-install(FILES ${PROJECT_SOURCE_DIR}/include/granite/plugin_util.h
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/granite)
-
 # Before the rooms the contact laws were gr_contact_NAME.so. A build tree or an install
 # prefix from then would hold each of them twice, which the loader refuses (two normal
 # plugins named 'hertz'), so the old files go: now in the build tree, at install time in

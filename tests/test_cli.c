@@ -207,22 +207,26 @@ static void expect_param_lines(const char *out, const gr_plugin *p)
         char *one = strndup(line + 1, strcspn(line + 1, "\n"));
         snprintf(part, sizeof part, "[%s]", s->unit ? s->unit : "");
         assert_has(one, part);
-        if (s->required & 1) {
+        int f = gr_param_flags(p, s);
+        if (f & GR_PARAM_REQUIRED) {
             assert_has(one, "required");
         } else if (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT) {
             snprintf(part, sizeof part, "default %g", s->def);
             assert_has(one, part);
         }
         /* in words: "[a, b]" with both bounds, ">= a" or "<= b" with one, none unbounded */
-        int lo = s->min <= s->max && s->min > -1e300, hi = s->min <= s->max && s->max < 1e300;
+        int lo = gr_param_has_min(s), hi = gr_param_has_max(s);
         if (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT) {
             if (lo && hi)
-                snprintf(part, sizeof part, "range %c%g, %g%c", s->required & 2 ? '(' : '[',
-                         s->min, s->max, s->required & 4 ? ')' : ']');
+                snprintf(part, sizeof part, "range %c%g, %g%c",
+                         f & GR_PARAM_MIN_EXCLUSIVE ? '(' : '[', s->min, s->max,
+                         f & GR_PARAM_MAX_EXCLUSIVE ? ')' : ']');
             else if (lo)
-                snprintf(part, sizeof part, "range %s %g", s->required & 2 ? ">" : ">=", s->min);
+                snprintf(part, sizeof part, "range %s %g", f & GR_PARAM_MIN_EXCLUSIVE ? ">" : ">=",
+                         s->min);
             else if (hi)
-                snprintf(part, sizeof part, "range %s %g", s->required & 4 ? "<" : "<=", s->max);
+                snprintf(part, sizeof part, "range %s %g", f & GR_PARAM_MAX_EXCLUSIVE ? "<" : "<=",
+                         s->max);
             if (lo || hi)
                 assert_has(one, part);
             else if (strstr(one, "range"))

@@ -56,8 +56,10 @@ GR_API int gr_kind_parse(const char *s, gr_kind *out);
 /* A registry holding only the plugins of one file (no search path), through the same
  * checks as a scan; any problem with the file fails it. For tools that test a plugin. */
 GR_API int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d);
-/* a parameter's range in words: "> 0", "[0, 1]", ">= 0", "any" (into buf) */
-GR_API const char *gr_param_range_text(const gr_param_spec *s, char *buf, size_t n);
+/* a parameter's range in words: "> 0", "[0, 1]", "(0, 1]", ">= 0", "any" (into buf);
+ * desc says what the spec's flags mean (gr_param_flags), NULL: this ABI */
+GR_API const char *gr_param_range_text(const gr_plugin *desc, const gr_param_spec *s,
+                                       char *buf, size_t n);
 
 /* One plugin instance outside a simulation. params is the body of a scenario slot group
  * without the law ("k_n = 2e5; e = 0.3;", may be NULL), parsed against desc->params exactly

@@ -243,13 +243,9 @@ typedef struct gr_boundary_ops {
                     gr_diag *d);
     /* where a particle counts as escaped: 1 if centre x is on the outer side, else 0 */
     int (*outside)(void *self, const double *x, double r);
-    /* Unused since 1.2; set to NULL. The core never called it. It keeps its place, so the
-     * layout and the plugins built before are unchanged; `bounds` is its 1.1 name, left as
-     * an alias so that sources written then still compile. */
-    union {
-        void (*reserved_bounds)(void *self, double lo[3], double hi[3]);
-        void (*bounds)(void *self, double lo[3], double hi[3]);
-    };
+    /* Unused since 1.2 (1.1 called it `bounds`, and the core never read it); set to NULL.
+     * It keeps its place, so the layout and the plugins built before are unchanged. */
+    void (*reserved_bounds)(void *self, double lo[3], double hi[3]);
     /* stress measurement: length over which the normal force is spread, see SPEC; 0 means
      * "use the height of the highest contact" (side walls) */
     double (*measure_length)(void *self);

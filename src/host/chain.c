@@ -23,7 +23,7 @@ int gr_slot_resolve(gr_slot *slot, gr_kind kind, const config_setting_t *group,
     if (!slot->desc)
         return gr_registry_missing(reg, kind, law, where, d);
     snprintf(who, sizeof who, "%s '%s'", gr_kind_name(kind), law);
-    int rc = gr_params_parse(slot->desc->params, group, "law,name,material,contact", file, who,
+    int rc = gr_params_parse(slot->desc, slot->desc->params, group, "law,name,material,contact", file, who,
                              0, &slot->values, &slot->nvalues, d);
     if (rc)
         return rc;

@@ -17,12 +17,13 @@ const char *gr_where(const char *file, const config_setting_t *s, char *buf, siz
 /* an int, int64 or float setting as a double; 0 when it is none of them */
 int gr_setting_number(const config_setting_t *s, double *out);
 
-/* Parses group against spec into out (nout entries, one per spec row; defaults filled).
+/* Parses group against spec (desc's, which says what its flags mean; NULL for a spec of
+ * this ABI such as a study's) into out (nout entries, one per spec row; defaults filled).
  * skip_key: comma-separated keys the caller consumes itself ("law,name"). partial: values
  * that override others, nothing required. who names the plugin in messages. */
-int gr_params_parse(const gr_param_spec *spec, const config_setting_t *group,
-                    const char *skip_key, const char *file, const char *who, int partial,
-                    gr_value **out, int *nout, gr_diag *d);
+int gr_params_parse(const gr_plugin *desc, const gr_param_spec *spec,
+                    const config_setting_t *group, const char *skip_key, const char *file,
+                    const char *who, int partial, gr_value **out, int *nout, gr_diag *d);
 
 /* the error for a (kind, name) the registry does not hold: GR_ERR_PLUGIN naming the refused
  * or unreadable files that might have provided it, else GR_ERR_INVALID listing the names

@@ -60,7 +60,7 @@ static int instance_parse(gr_instance *in, const char *params, const char *path,
     char who[256];
     snprintf(who, sizeof who, "%s '%s'", gr_kind_name(in->desc->kind), in->desc->name);
     gr_where(in->path, g, where, nwhere);
-    return gr_params_parse(in->desc->params, g, NULL, in->path, who, 0, &in->values,
+    return gr_params_parse(in->desc, in->desc->params, g, NULL, in->path, who, 0, &in->values,
                            &in->nvalues, d);
 }
 

@@ -1,7 +1,8 @@
 /* Plugin parameters: the host, not each plugin, checks scenario values against a plugin's
  * spec, so every plugin reports errors in the same words. A bound is absent when it is
  * infinite (GR_UNBOUNDED), beyond +-1e300, or when min > max (the convention of ABI 1.0 and
- * 1.1); GR_PARAM_MIN_EXCLUSIVE / MAX_EXCLUSIVE in the spec's flags make it strict. */
+ * 1.1); GR_PARAM_MIN_EXCLUSIVE / MAX_EXCLUSIVE in the spec's flags make it strict, as read
+ * by gr_param_flags() for the descriptor's minor (plugin.h). */
 #include "host/host.h"
 #include "engine/sim.h"
 
@@ -26,50 +27,48 @@ static void known_list(const gr_param_spec *spec, char *buf, size_t n)
         snprintf(buf, n, "none");
 }
 
-/* flags live in the spec's `required` word since ABI 1.2; bit 0 has always meant required */
-#define P_REQUIRED 1
-#define P_MIN_EXCL 2
-#define P_MAX_EXCL 4
-
-static int has_min(const gr_param_spec *s) { return !(s->min > s->max) && s->min > -1e300; }
-static int has_max(const gr_param_spec *s) { return !(s->min > s->max) && s->max < 1e300; }
-
-static int in_range(const gr_param_spec *s, double x)
+/* the spec's flags as its descriptor's minor meant them (NULL: this ABI, as for studies) */
+static int flags(const gr_plugin *desc, const gr_param_spec *s)
 {
-    int lo_ex = s->required & P_MIN_EXCL, hi_ex = s->required & P_MAX_EXCL;
-    if (has_min(s) && (lo_ex ? !(x > s->min) : !(x >= s->min)))
-        return 0;
-    if (has_max(s) && (hi_ex ? !(x < s->max) : !(x <= s->max)))
-        return 0;
-    return 1;
+    return desc ? gr_param_flags(desc, s) : s->required;
 }
 
-const char *gr_param_range_text(const gr_param_spec *s, char *buf, size_t n)
+static int in_range(const gr_plugin *desc, const gr_param_spec *s, double x)
 {
-    const char *lo = s->required & P_MIN_EXCL ? ">" : ">=";
-    const char *hi = s->required & P_MAX_EXCL ? "<" : "<=";
-    if (has_min(s) && has_max(s))
-        snprintf(buf, n, "%s%g, %g%s", s->required & P_MIN_EXCL ? "(" : "[", s->min, s->max,
-                 s->required & P_MAX_EXCL ? ")" : "]");
-    else if (has_min(s))
-        snprintf(buf, n, "%s %g", lo, s->min);
-    else if (has_max(s))
-        snprintf(buf, n, "%s %g", hi, s->max);
+    if (desc)
+        return gr_param_in_range(desc, s, x);
+    int f = s->required;
+    if (gr_param_has_min(s) && !((f & GR_PARAM_MIN_EXCLUSIVE) ? x > s->min : x >= s->min))
+        return 0;
+    return !gr_param_has_max(s) || ((f & GR_PARAM_MAX_EXCLUSIVE) ? x < s->max : x <= s->max);
+}
+
+const char *gr_param_range_text(const gr_plugin *desc, const gr_param_spec *s, char *buf,
+                                size_t n)
+{
+    int f = flags(desc, s), lo = gr_param_has_min(s), hi = gr_param_has_max(s);
+    if (lo && hi)
+        snprintf(buf, n, "%s%g, %g%s", f & GR_PARAM_MIN_EXCLUSIVE ? "(" : "[", s->min, s->max,
+                 f & GR_PARAM_MAX_EXCLUSIVE ? ")" : "]");
+    else if (lo)
+        snprintf(buf, n, "%s %g", f & GR_PARAM_MIN_EXCLUSIVE ? ">" : ">=", s->min);
+    else if (hi)
+        snprintf(buf, n, "%s %g", f & GR_PARAM_MAX_EXCLUSIVE ? "<" : "<=", s->max);
     else
         snprintf(buf, n, "any");
     return buf;
 }
 
-static int range_error(const gr_param_spec *s, const char *where, const char *who, double x,
-                       gr_diag *d)
+static int range_error(const gr_plugin *desc, const gr_param_spec *s, const char *where,
+                       const char *who, double x, gr_diag *d)
 {
     char r[96];
-    gr_param_range_text(s, r, sizeof r);
+    gr_param_range_text(desc, s, r, sizeof r);
     return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: '%s' must be %s%s (got %g)", where, who,
-                       s->name, has_min(s) && has_max(s) ? "in " : "", r, x);
+                       s->name, gr_param_has_min(s) && gr_param_has_max(s) ? "in " : "", r, x);
 }
 
-static int parse_vector(const gr_param_spec *s, const config_setting_t *c, const char *where,
+static int parse_vector(const gr_plugin *desc, const gr_param_spec *s, const config_setting_t *c, const char *where,
                         const char *who, gr_value *v, gr_diag *d)
 {
     int n = config_setting_length(c);
@@ -85,10 +84,10 @@ static int parse_vector(const gr_param_spec *s, const config_setting_t *c, const
             return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: '%s' element %d is not a number",
                                where, who, s->name, k);
         }
-        if (!in_range(s, vec[k])) {
+        if (!in_range(desc, s, vec[k])) {
             double x = vec[k];
             free(vec);
-            return range_error(s, where, who, x, d);
+            return range_error(desc, s, where, who, x, d);
         }
     }
     v->vec = vec;
@@ -96,7 +95,7 @@ static int parse_vector(const gr_param_spec *s, const config_setting_t *c, const
     return GR_OK;
 }
 
-static int parse_one(const gr_param_spec *s, const config_setting_t *c, const char *where,
+static int parse_one(const gr_plugin *desc, const gr_param_spec *s, const config_setting_t *c, const char *where,
                      const char *who, gr_value *v, gr_diag *d)
 {
     int t = config_setting_type(c);
@@ -111,7 +110,7 @@ static int parse_one(const gr_param_spec *s, const config_setting_t *c, const ch
         if (!isfinite(v->num))
             return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: '%s' must be finite", where, who,
                                s->name);
-        return in_range(s, v->num) ? GR_OK : range_error(s, where, who, v->num, d);
+        return in_range(desc, s, v->num) ? GR_OK : range_error(desc, s, where, who, v->num, d);
     case GR_PARAM_BOOL:
         if (t != CONFIG_TYPE_BOOL)
             return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: '%s' must be true or false", where,
@@ -125,7 +124,7 @@ static int parse_one(const gr_param_spec *s, const config_setting_t *c, const ch
         v->str = config_setting_get_string(c);
         return GR_OK;
     case GR_PARAM_VECTOR:
-        return parse_vector(s, c, where, who, v, d);
+        return parse_vector(desc, s, c, where, who, v, d);
     }
     return gr_diag_set(d, GR_ERR_INVALID, "%s: %s: '%s' has an unknown type", where, who,
                        s->name);
@@ -153,7 +152,8 @@ static int is_skipped(const char *skip, const char *name)
     return 0;
 }
 
-int gr_params_parse(const gr_param_spec *spec, const config_setting_t *group,
+int gr_params_parse(const gr_plugin *desc, const gr_param_spec *spec,
+                    const config_setting_t *group,
                     const char *skip_key, const char *file, const char *who, int partial,
                     gr_value **out, int *nout, gr_diag *d)
 {
@@ -180,13 +180,13 @@ int gr_params_parse(const gr_param_spec *spec, const config_setting_t *group,
             rc = gr_diag_set(d, GR_ERR_INVALID, "%s: %s: unknown parameter '%s' (known: %s)",
                              where, who, name ? name : "?", known);
         } else {
-            rc = parse_one(&spec[idx], c, where, who, &v[idx], d);
+            rc = parse_one(desc, &spec[idx], c, where, who, &v[idx], d);
         }
     }
     /* only `required` entries must be given; an absent optional string or vector without
      * a default arrives as NULL, and the plugin decides what absence means */
     for (int k = 0; k < n && !rc; k++)
-        if ((spec[k].required & P_REQUIRED) && !v[k].given && !partial)
+        if ((flags(desc, &spec[k]) & GR_PARAM_REQUIRED) && !v[k].given && !partial)
             rc = gr_diag_set(d, GR_ERR_INVALID, "%s: %s: missing required parameter '%s'",
                              gr_where(file, group, where, sizeof where), who,
                              spec[k].name);

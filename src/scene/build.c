@@ -400,7 +400,7 @@ static int read_study(gr_run *run, gr_diag *d)
     snprintf(who, sizeof who, "study '%s'", name);
     gr_value *v = NULL;
     int nv = 0;
-    int rc = gr_params_parse(st->params, g, "name", sc->path, who, 0, &v, &nv, d);
+    int rc = gr_params_parse(NULL, st->params, g, "name", sc->path, who, 0, &v, &nv, d);
     if (rc)
         return rc;
     gr_params p = {.spec = st->params, .v = v, .n = nv, .dim = run->dim,

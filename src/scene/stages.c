@@ -25,11 +25,11 @@ static int override_wall(gr_run *run, int q, const config_setting_t *over, gr_di
              gr_sim_wall_name(run->sim, q));
     gr_value *base, *top;
     int nb, nt;
-    int rc = gr_params_parse(pl->params, run->wall_group[q], "law,name,material,contact", file,
+    int rc = gr_params_parse(pl, pl->params, run->wall_group[q], "law,name,material,contact", file,
                              who, 0, &base, &nb, d);
     if (rc)
         return rc;
-    if ((rc = gr_params_parse(pl->params, over, NULL, file, who, 1, &top, &nt, d))) {
+    if ((rc = gr_params_parse(pl, pl->params, over, NULL, file, who, 1, &top, &nt, d))) {
         gr_values_free(base, nb);
         return rc;
     }

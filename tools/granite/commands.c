@@ -455,7 +455,7 @@ static void show_plugin(const gr_plugin *p, const char *file, const char *shadow
         const gr_param_spec *s = &p->params[k];
         printf("  %-14s %-7s [%s]", s->name, type_name(s->type), s->unit ? s->unit : "");
         char range[96];
-        if (s->required & 1)
+        if (gr_param_flags(p, s) & GR_PARAM_REQUIRED)
             printf("  required");
         else if (s->type == GR_PARAM_STRING)
             printf("  default \"%s\"", s->def_str ? s->def_str : "");
@@ -464,7 +464,7 @@ static void show_plugin(const gr_plugin *p, const char *file, const char *shadow
         else if (s->type != GR_PARAM_VECTOR)
             printf("  default %g", s->def);
         if (s->type != GR_PARAM_BOOL && s->type != GR_PARAM_STRING &&
-            strcmp(gr_param_range_text(s, range, sizeof range), "any"))
+            strcmp(gr_param_range_text(p, s, range, sizeof range), "any"))
             printf("  range %s", range);
         printf("\n      %s\n", s->doc ? s->doc : "");
     }

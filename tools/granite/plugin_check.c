@@ -144,19 +144,18 @@ static void items_copy(items *dst, const items *src)
 
 static int bounded(const gr_param_spec *s)
 {
-    return s->min <= s->max && (s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT ||
-                                s->type == GR_PARAM_VECTOR);
+    return s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT || s->type == GR_PARAM_VECTOR;
 }
-/* the core's parser treats +-1e300 and beyond as "no bound", and so do we */
-static int has_min(const gr_param_spec *s) { return bounded(s) && s->min > -1e300; }
-static int has_max(const gr_param_spec *s) { return bounded(s) && s->max < 1e300; }
+/* the bounds as the core's parser reads them (plugin.h: GR_UNBOUNDED, the old spellings) */
+static int has_min(const gr_param_spec *s) { return bounded(s) && gr_param_has_min(s); }
+static int has_max(const gr_param_spec *s) { return bounded(s) && gr_param_has_max(s); }
 
 /* A value inside the range for a required parameter nobody gave. */
 static double inside(const gr_param_spec *s, int ordinal)
 {
     double x = ordinal + 1.0;   /* distinct values: x_min = 1, x_max = 2 stay ordered */
     if (has_min(s) && has_max(s))
-        x = 0.5 * (s->min + s->max);
+        x = 0.5 * (s->min + s->max);   /* inside either way, exclusive or not */
     else if (has_min(s) && x < s->min)
         x = s->min + 1.0;
     else if (has_max(s) && x > s->max)
@@ -190,7 +189,7 @@ static void synthesize(const gr_plugin *p, int dim, const items *given, items *o
         int have = 0;
         for (int m = 0; m < given->n; m++)
             have |= !strcmp(given->key[m], s->name);
-        if (!s->required || have)
+        if (!(gr_param_flags(p, s) & GR_PARAM_REQUIRED) || have)
             continue;
         char buf[256];
         if (s->type == GR_PARAM_VECTOR)
@@ -244,18 +243,25 @@ static void check_params(checker *ck, const gr_plugin *p, const items *base, int
     for (int k = 0; p->params && p->params[k].name; k++) {
         const gr_param_spec *s = &p->params[k];
         int num = s->type == GR_PARAM_DOUBLE || s->type == GR_PARAM_INT;
-        if (num && !s->required && bounded(s) && !(s->def >= s->min && s->def <= s->max)) {
-            report(ck, 0, "param '%s': default %g lies outside its range [%g, %g]", s->name,
-                   s->def, s->min, s->max);
+        int f = gr_param_flags(p, s);
+        char range[96];
+        if (num && !(f & GR_PARAM_REQUIRED) && !gr_param_in_range(p, s, s->def)) {
+            report(ck, 0, "param '%s': default %g lies outside its range %s", s->name, s->def,
+                   gr_param_range_text(p, s, range, sizeof range));
             any = 1;
         }
-        /* step out by at least 1 (a whole number, for integers) or the bound's magnitude */
+        /* step out by at least 1 (a whole number, for integers) or the bound's magnitude;
+         * an exclusive bound is itself outside */
         if (has_min(s)) {
             try_outside(ck, p, base, dim, s, s->min - fmax(1.0, fabs(s->min)), "below");
+            if (f & GR_PARAM_MIN_EXCLUSIVE)
+                try_outside(ck, p, base, dim, s, s->min, "at the exclusive minimum");
             any = 1;
         }
         if (has_max(s)) {
             try_outside(ck, p, base, dim, s, s->max + fmax(1.0, fabs(s->max)), "above");
+            if (f & GR_PARAM_MAX_EXCLUSIVE)
+                try_outside(ck, p, base, dim, s, s->max, "at the exclusive maximum");
             any = 1;
         }
     }
@@ -699,16 +705,12 @@ static int view_hits(const gr_boundary_ops *ops, void *self, const cloud *c, int
     return ops->contacts(self, &pv, count_hit, hs, d);
 }
 
-/* particles spread over the boundary's extent (or a 4 m box about the origin) */
+/* particles spread over a 4 m box about the origin */
 static void near_cloud(const gr_boundary_ops *ops, void *self, int dim, cloud *c)
 {
+    (void)ops;
+    (void)self;
     double lo[3] = {-2.0, -2.0, -2.0}, hi[3] = {2.0, 2.0, 2.0};
-    if (ops->bounds) {
-        ops->bounds(self, lo, hi);
-        for (int a = 0; a < 3; a++)
-            if (!isfinite(lo[a]) || !isfinite(hi[a]) || hi[a] - lo[a] > 1e3)
-                lo[a] = -2.0, hi[a] = 2.0;
-    }
     c->n = CAP;
     for (size_t k = 0; k < c->n; k++) {
         for (int a = 0; a < dim; a++)
