@@ -22,7 +22,7 @@ enum { P_K, P_EXPONENT };
 
 static const gr_param_spec spec[] = {
     {"k", GR_PARAM_DOUBLE, "N/m^p", 1.0e5, NULL, 0.0, GR_UNBOUNDED,
-     "stiffness: F = k delta^p (> 0)", 0},
+     "stiffness: F = k delta^p (> 0)", GR_PARAM_MIN_EXCLUSIVE},
     {"p", GR_PARAM_DOUBLE, "1", 1.0, NULL, 1.0, 2.0,
      "exponent: 1 a linear spring, 1.5 the Hertz exponent", 0},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
@@ -38,8 +38,9 @@ typedef struct spring {
 static int create(const gr_params *prm, void **self, gr_diag *d)
 {
     double k = prm->v[P_K].num;
-    /* the range in the table allows k = 0; a spring without stiffness is still a mistake.
-     * gr_params_refuse starts the message with prm->where, the scenario line. */
+    /* the table already says k > 0 (GR_PARAM_MIN_EXCLUSIVE), which a 1.2 core enforces;
+     * checking again costs nothing and keeps the refusal where an older core lets k = 0
+     * through. gr_params_refuse starts the message with prm->where, the scenario line. */
     if (!(k > 0.0))
         return gr_params_refuse(prm, d, GR_ERR_INVALID,
                                 "normal 'template-spring': 'k' must be > 0 (got %g)", k);

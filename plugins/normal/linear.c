@@ -11,7 +11,7 @@ enum { P_KN };
 
 static const gr_param_spec spec[] = {
     {"k_n", GR_PARAM_DOUBLE, "N/m", 1e5, NULL, 0.0, GR_UNBOUNDED,
-     "normal spring stiffness (> 0)", 0},
+     "normal spring stiffness (> 0)", GR_PARAM_MIN_EXCLUSIVE},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
 };
 

@@ -49,7 +49,8 @@ static const gr_param_spec spec[] = {
     {"E", GR_PARAM_DOUBLE, "Pa", 0.0, NULL, 0.0, GR_UNBOUNDED,
      "Young's modulus for every material in Mindlin's G* (only with kt = 0)", 0},
     {"nu", GR_PARAM_DOUBLE, "1", 0.0, NULL, -1.0, 0.5,
-     "Poisson's ratio for every material in Mindlin's G* (only with kt = 0)", 0},
+     "Poisson's ratio for every material in Mindlin's G* (only with kt = 0)",
+     GR_PARAM_MIN_EXCLUSIVE},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}
 };
 
