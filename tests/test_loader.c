@@ -384,6 +384,28 @@ static void broken_files_skipped(void **state)
     free(out);
 }
 
+/* A compute that fails without a word (fx_silent_fail) still stops the run: exit 4, and the
+ * message names the slot, the plugin and its file (ABI 1.2; before, the failure was lost
+ * and the run went on to exit 0). */
+static void silent_failure_stops_the_run(void **state)
+{
+    (void)state;
+    char env[PATH_MAX + 32], args[PATH_MAX + 100], want[PATH_MAX + 100], *out;
+    snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", fx_dir("fx_silent_fail"));
+    const char *scene = "dimension = 2;\ncontact = { normal = { law = \"silent_fail\"; }; };\n"
+                        "particles = ( { generator = \"points\"; x = [0.0, 0.0, 0.009, 0.0]; "
+                        "r = [0.005, 0.005]; } );\ntime = { step = 1.0e-6; duration = 1.0e-5; };\n";
+    snprintf(args, sizeof args, "run '%s' -q -o '%s/out'", t_write("silent.cfg", scene),
+             t_tmpdir());
+    int rc = t_cli(env, args, &out);
+    print_message("exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_PLUGIN);
+    snprintf(want, sizeof want, "normal 'silent_fail' (%s)", fx_file("fx_silent_fail"));
+    assert_has(out, want);
+    assert_has(out, "without a message");
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -402,6 +424,7 @@ int main(void)
         cmocka_unit_test(refuses_null_compute),
         cmocka_unit_test(shadowing_by_path_order),
         cmocka_unit_test(broken_files_skipped),
+        cmocka_unit_test(silent_failure_stops_the_run),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
