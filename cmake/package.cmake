@@ -1,4 +1,4 @@
-# The plugin SDK as installed: headers (core/), libgranite and the CMake export set, a CMake
+# The plugin SDK as installed: headers (include/granite/), libgranite and the CMake export set, a CMake
 # package (find_package(granite): granite::granite, granite::plugin, granite_add_plugin(),
 # GRANITE_PLUGIN_DIR) and a pkg-config file (granite.pc). Both are relocatable: paths are
 # relative to where the files land, so `cmake --install build --prefix P` works for any P.

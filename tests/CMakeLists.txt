@@ -1,4 +1,4 @@
-# Every tests/test_*.c is a cmocka executable registered with ctest; every
+# Every tests/<part>/test_*.c is a cmocka executable registered with ctest; every
 # tests/fixtures/plugins/*.c is a plugin module built into its own folder
 # (${CMAKE_BINARY_DIR}/tests/plugins/<stem>/) so a test can put exactly it on the path.
 # Tests go through the front doors: the CLI, scenario files, libgranite's public API. The
@@ -6,8 +6,9 @@
 # library with every symbol (gr_test_support_internal).
 foreach(kind "" _internal)
   add_library(gr_test_support${kind} STATIC support.c)
+  # the CLI's header for its exit codes, which the tests assert
   target_include_directories(gr_test_support${kind} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-    ${CMOCKA_INCLUDE})
+    ${PROJECT_SOURCE_DIR}/tools/granite ${CMOCKA_INCLUDE})
   target_compile_definitions(gr_test_support${kind} PUBLIC
     GR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GR_BINARY_DIR="${CMAKE_BINARY_DIR}"
@@ -30,7 +31,8 @@ foreach(src ${GR_FIXTURE_PLUGINS})
   list(APPEND GR_FIXTURE_TARGETS fixture_${stem})
 endforeach()
 
-file(GLOB GR_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+# one folder per layer or part: engine, plugins, host, scene, io, tools, study, layers, fuzz
+file(GLOB GR_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.c)
 foreach(src ${GR_TESTS})
   get_filename_component(stem ${src} NAME_WE)
   add_executable(${stem} ${src})

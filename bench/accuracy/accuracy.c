@@ -472,7 +472,7 @@ static int usage(void)
 static int parse(int argc, char **argv, acc_opts *o, int *plot_only)
 {
     static char scen[4096];
-    snprintf(scen, sizeof scen, "%s/scenarios/belt_vortex_small.cfg", GR_SOURCE_DIR);
+    snprintf(scen, sizeof scen, "%s/studies/belt_vortex/scenarios/belt_vortex_small.cfg", GR_SOURCE_DIR);
     *o = (acc_opts){.out = "bench-accuracy-results", .scenario = scen, .collisions = 1,
                     .scene = 1, .e_ref = ACC_E_PAPER, .f_ref = 0.05, .loading = 3.0,
                     .v_impact = 0.1, .v_match = 0.05, .reps = 5, .jobs = 2, .floors = 6};

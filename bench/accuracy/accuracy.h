@@ -29,7 +29,7 @@ typedef struct acc_table {
 
 typedef struct acc_opts {
     const char *out;          /* results folder */
-    const char *scenario;     /* the proxy scene (scenarios/belt_vortex_small.cfg) */
+    const char *scenario;     /* the proxy scene (studies/belt_vortex/scenarios/belt_vortex_small.cfg) */
     int quick;                /* reduced pass: reference at E = 1e9 instead of 1e10 */
     int collisions, scene;    /* which studies to run */
     double e_ref;             /* stiffest modulus: reference run and top of the E ladder */
@@ -42,7 +42,7 @@ typedef struct acc_opts {
     int floors;               /* replicas of the default that measure the noise floor */
 } acc_opts;
 
-/* the fast default of `granite run` (scenarios/belt_vortex.cfg) */
+/* the fast default of `granite run` (studies/belt_vortex/scenarios/belt_vortex.cfg) */
 #define ACC_E_DEFAULT 1.0e7
 #define ACC_F_DEFAULT 0.2
 #define ACC_MU_R_A 0.364

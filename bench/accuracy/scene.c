@@ -1,4 +1,4 @@
-/* The scene study: scenarios/belt_vortex_small.cfg (0.2 m box, ~800 grains after packing),
+/* The scene study: studies/belt_vortex/scenarios/belt_vortex_small.cfg (0.2 m box, ~800 grains after packing),
  * the proxy for the paper's scene, which is far too expensive at E = 10 GPa here.
  *
  * One packing is settled at the stiffest modulus of the study (the file's own packing stage

@@ -23,7 +23,7 @@ import os
 import re
 import sys
 
-BOX_LO, BOX_HI = -0.5, 0.5      # the walls AB and CD of scenarios/belt_vortex.cfg
+BOX_LO, BOX_HI = -0.5, 0.5      # the walls AB and CD of studies/belt_vortex/scenarios/belt_vortex.cfg
 
 
 def read_array(text, name):

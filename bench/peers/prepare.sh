@@ -4,7 +4,7 @@
 #
 #   bench/peers/prepare.sh [GRANITE_BINARY]
 #
-# 1. granite's packing stage of scenarios/belt_vortex.cfg (fast preset E = 1e7 Pa, ~12 min on
+# 1. granite's packing stage of studies/belt_vortex/scenarios/belt_vortex.cfg (fast preset E = 1e7 Pa, ~12 min on
 #    2 busy cores; cached in GRANITE_CACHE_DIR afterwards), loading stage cut to 0 s;
 # 2. the last particles_*.vtu -> CSV (make_packing.py);
 # 3. re-settled at E = 1e8, 1e9 and 1e10 Pa in turn (relax.cfg; each for at most 0.3, 0.3
@@ -26,7 +26,7 @@ mkdir -p "$work"
 [ -x "$granite" ] || { echo "prepare.sh: no granite binary at $granite (build first)" >&2; exit 2; }
 
 if [ -z "${PACK_VTU:-}" ]; then
-    "$granite" run "$root/scenarios/belt_vortex.cfg" --set 'stages.[1].duration=0.0' \
+    "$granite" run "$root/studies/belt_vortex/scenarios/belt_vortex.cfg" --set 'stages.[1].duration=0.0' \
         --set output.figures=false --threads "$threads" -o "$work/pack"
     PACK_VTU=$(ls "$work"/pack/particles_*.vtu | sort | tail -1)
 fi

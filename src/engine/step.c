@@ -298,7 +298,7 @@ static int step_body(gr_sim *sim, bool defer, gr_diag *d)
     return sim->guard.now ? gr_guard_state(sim, true, d) : GR_OK;
 }
 
-/* a guard step (core/guards.c) checks every batch of its force pass and every particle */
+/* a guard step (src/engine/guards.c) checks every batch of its force pass and every particle */
 static int one_step(gr_sim *sim, bool defer, gr_diag *d)
 {
     sim->guard.now = sim->guard.every > 0 && (sim->step + 1) % sim->guard.every == 0;

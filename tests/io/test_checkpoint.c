@@ -83,7 +83,7 @@ static blob real_checkpoint(void)
     return b;
 }
 
-/* the same FNV-1a 64 the writer appends (core/checkpoint.c) */
+/* the same FNV-1a 64 the writer appends (src/io/checkpoint.c) */
 static void reseal(unsigned char *p, size_t n)
 {
     uint64_t h = 1469598103934665603ull;

@@ -4,7 +4,7 @@
  * not written down here, so the tests follow the plugins. */
 #include "support.h"
 #include "t_scene.h"
-#include "../tools/granite/cli.h"
+#include "cli.h"
 
 #include <math.h>
 #include <stdio.h>

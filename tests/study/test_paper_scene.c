@@ -1,4 +1,4 @@
-/* The paper's scene end to end, reduced (scenarios/belt_vortex_small.cfg: ~800 particles):
+/* The paper's scene end to end, reduced (studies/belt_vortex/scenarios/belt_vortex_small.cfg: ~800 particles):
  * every stage runs through the CLI and every output file appears, with the stress CSV
  * parseable and the pictures PNGs of the stated size; a second run reuses the settled
  * packing and reproduces the first run's loading stage bit for bit. */

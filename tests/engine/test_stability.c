@@ -23,7 +23,7 @@
 static const t_material GLASS_STIFF = {"glass", 2500.0, 1.0e10, 0.25};   /* the paper's */
 static const t_material GLASS_MID = {"glass", 2500.0, 1.0e8, 0.25};
 
-/* Rayleigh time as core/setup.c estimates it for the smallest particle */
+/* Rayleigh time as src/scene/build.c estimates it for the smallest particle */
 static double rayleigh(const t_material *m, double r)
 {
     double G = m->E / (2 * (1 + m->nu));

@@ -3,7 +3,7 @@
  * non-zero. Each case changes one line of a valid base scene, so the line the message must
  * name is known by construction. */
 #include "support.h"
-#include "../tools/granite/cli.h"
+#include "cli.h"
 
 #include <stdio.h>
 #include <stdlib.h>

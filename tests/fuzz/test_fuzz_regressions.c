@@ -7,9 +7,9 @@
  * fuzzer's seeds stay meaningful when the format changes), and every committed seed that
  * names itself valid still is. */
 #define GR_FUZZ_NO_MAIN
-#include "fuzz/fuzz_checkpoint.c"
-#include "fuzz/fuzz_csv.c"
-#include "fuzz/fuzz_scenario.c"
+#include "fuzz_checkpoint.c"
+#include "fuzz_csv.c"
+#include "fuzz_scenario.c"
 
 #include "support.h"
 

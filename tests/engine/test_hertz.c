@@ -179,7 +179,7 @@ static void pair_unequal_3d(void **state)
 }
 
 /* the same in 2D, whose pair geometry gathers the materials only in a scene of several
- * (core/contacts.c, pair_materials): with the gather left out both grains read as
+ * (src/engine/pairs.c, pair_materials): with the gather left out both grains read as
  * alumina, and the peak overlap came out 29 % short */
 static void pair_unequal_2d(void **state)
 {

@@ -5,7 +5,7 @@
  * Each fixture in tests/fixtures/plugins/<stem>.c is built alone into
  * GR_TEST_PLUGIN_DIR/<stem>/, so a test puts exactly the modules it wants on the path. */
 #include "support.h"
-#include "../tools/granite/cli.h"
+#include "cli.h"
 
 #include <limits.h>
 #include <stdio.h>
