@@ -82,6 +82,7 @@ file(RELATIVE_PATH GR_LIB_REL_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTAL
 add_subdirectory(src)
 add_subdirectory(plugins)
 add_subdirectory(studies/belt_vortex)
+add_subdirectory(tools/conformance)
 add_subdirectory(tools/granite)
 if(GRANITE_FUZZ)
   add_subdirectory(tests/fuzz)

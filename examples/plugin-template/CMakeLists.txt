@@ -1,6 +1,7 @@
 # Builds the template plugin out of tree against an installed granite.
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=/where/granite/is/installed
 #   cmake --build build            -> build/template_spring.so
+#   ctest --test-dir build         -> granite's conformance checks on it
 # With -DGRANITE_USE_PKGCONFIG=ON it finds granite through pkg-config (granite.pc) instead
 # of its CMake package; see also Makefile for a build without CMake.
 cmake_minimum_required(VERSION 3.18)
@@ -19,6 +20,11 @@ if(NOT GRANITE_USE_PKGCONFIG)
   # a MODULE named template_spring.so, hidden visibility, linked to granite::plugin
   granite_add_plugin(template_spring template_spring.c)
   set(plugin_dir ${GRANITE_PLUGIN_DIR})
+  # CI: `ctest` runs granite's conformance checks on the plugin (granite::conformance)
+  enable_testing()
+  add_executable(conformance_check conformance_check.c)
+  target_link_libraries(conformance_check PRIVATE granite::conformance)
+  add_test(NAME conformance COMMAND conformance_check $<TARGET_FILE:template_spring>)
 else()
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(GRANITE REQUIRED IMPORTED_TARGET granite>=0.1)

@@ -37,7 +37,9 @@ typedef struct gr_run gr_run;
  * LTDL_LIBRARY_PATH, then the bundled plugins (build tree or install prefix). These two
  * variables are the only environment the library reads. A file that cannot be used is
  * skipped and listed among the problems; only running out of memory fails the open. After
- * the open a registry is read-only and may be shared between threads. */
+ * the open a registry is read-only and may be shared between threads. The first open turns
+ * GSL's abort-on-error handler off for the process (plugins read GSL's status codes); a
+ * program that wants its own handler sets it afterwards. */
 GR_API int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d);
 GR_API void gr_registry_close(gr_registry *reg);
 GR_API size_t gr_registry_count(const gr_registry *reg);

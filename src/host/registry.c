@@ -17,6 +17,8 @@
 #include "engine/sim.h"
 
 #include <dirent.h>
+#include <gsl/gsl_errno.h>
+#include <pthread.h>
 #include <dlfcn.h>
 #include <elf.h>
 #include <errno.h>
@@ -441,9 +443,16 @@ static int scan_bundled(gr_registry *reg)
 #endif
 }
 
+/* GSL aborts the process on an error unless told otherwise, and plugins (tsuji's solver)
+ * read its status codes instead: the handler goes off once per process, before the first
+ * plugin can run, and stays off (an embedding program may set its own afterwards). */
+static pthread_once_t gsl_once = PTHREAD_ONCE_INIT;
+static void gsl_quiet(void) { gsl_set_error_handler_off(); }
+
 int gr_registry_open(const char *extra_dirs, gr_registry **out, gr_diag *d)
 {
     *out = NULL;
+    pthread_once(&gsl_once, gsl_quiet);
     if (lt_dlinit() != 0)
         return gr_diag_set(d, GR_ERR_PLUGIN, "libltdl failed to start: %s", lt_dlerror());
     gr_registry *reg = calloc(1, sizeof *reg);
@@ -568,6 +577,7 @@ int gr_registry_missing(const gr_registry *reg, gr_kind kind, const char *name,
 int gr_registry_open_file(const char *file, gr_registry **out, gr_diag *d)
 {
     *out = NULL;
+    pthread_once(&gsl_once, gsl_quiet);
     char real[PATH_MAX];
     if (!file || !realpath(file, real))
         return gr_diag_set(d, GR_ERR_IO, "%s: cannot open plugin: %s", file ? file : "(null)",

@@ -148,6 +148,16 @@ static void build_with_find_package(void)
     free(out);
     free(sh_ok("build the template", "'%s' --build '%s'", cmake, at("b")));
     must_exist(at("b/template_spring.so"));
+    /* its CI: the conformance harness of the installed SDK, through ctest */
+    char ctest[600];
+    snprintf(ctest, sizeof ctest, "%s", cmake);
+    char *slash = strrchr(ctest, '/');
+    snprintf(slash ? slash + 1 : ctest, sizeof ctest - (size_t)(slash ? slash + 1 - ctest : 0),
+             "ctest");
+    out = sh_ok("the template's conformance test", "'%s' --test-dir '%s' --output-on-failure",
+                ctest, at("b"));
+    must_contain("ctest of the template", out, "100% tests passed");
+    free(out);
 }
 
 static void build_with_pkg_config(void)

@@ -9,5 +9,5 @@ target_include_directories(granite_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(granite_cli PROPERTIES OUTPUT_NAME granite
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
   INSTALL_RPATH "$ORIGIN/${GR_LIB_REL_BINDIR}")   # relocatable: finds the lib it was installed with
-target_link_libraries(granite_cli PRIVATE granite granite_belt_vortex ${MATH_LIB})
+target_link_libraries(granite_cli PRIVATE granite granite_belt_vortex granite_conformance ${MATH_LIB})
 install(TARGETS granite_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
