@@ -8,6 +8,9 @@
 #
 # Environment: GRANITE (default build/granite), RUNS (3), STEPS (10000), CODES ("granite
 # liggghts lammps"), THREADS (granite's --threads, 1), WORK (a temporary folder, kept),
+# GRANITE_BASE: a second granite binary (an older commit's build) run as code "base" in the
+# same rounds, so a change is judged against its baseline interleaved, with the ratios of
+# both to the peers and granite/base,
 # CHECK=1: one more, untimed granite run that writes its end state, and check.py compares
 # the kinetic energies of the three codes after STEPS (a physics cross-check, not a test).
 # On a busy machine the wall time is mostly waiting for a core: then read the "cpu" columns
@@ -25,6 +28,8 @@ granite=${GRANITE:-$root/build/granite}
 runs=${RUNS:-3}
 steps=${STEPS:-10000}
 codes=${CODES:-granite liggghts lammps}
+base=${GRANITE_BASE:-}
+[ -z "$base" ] || codes="$codes base"
 threads=${THREADS:-1}
 work=${WORK:-$(mktemp -d /tmp/granite-peers.XXXXXX)}
 mkdir -p "$work"
@@ -36,6 +41,7 @@ die() { echo "run.sh: $*" >&2; exit 1; }
 for c in $codes; do
     case $c in
     granite) [ -x "$granite" ] || die "no granite binary at $granite (build first or set GRANITE)" ;;
+    base) [ -x "$base" ] || die "no granite binary at GRANITE_BASE=$base" ;;
     liggghts) command -v liggghts >/dev/null || die "no liggghts (bench/peers/install.sh)" ;;
     lammps) command -v lmp >/dev/null || die "no lmp (bench/peers/install.sh)" ;;
     *) die "unknown code '$c' in CODES" ;;
@@ -58,9 +64,11 @@ run_one() {
     xhi=$(. "$dir/packing.env"; echo "$XHI")
     local dur
     dur=$(python3 -c "print(repr($s * 1e-6))")
+    local bin=$granite
+    [ "$code" != base ] || bin=$base
     case $code in
-    granite)
-        cmd=("$granite" run "$here/granite_belt.cfg" --quiet --threads "$threads"
+    granite | base)
+        cmd=("$bin" run "$here/granite_belt.cfg" --quiet --threads "$threads"
              --set "particles.[0].path=$dir/packing.csv" --set "stages.[0].duration=$dur"
              --set "walls.AB.point=[$xlo,0.0]" --set "walls.CD.point=[$xhi,0.0]"
              -o "$work/out_granite") ;;
@@ -75,7 +83,7 @@ run_one() {
         tail -5 "$log" >&2
         die "$code ($tag) failed; log: $log"
     fi
-    if [ "$code" != granite ] && ! grep -aq '^Loop time' "$log"; then
+    if [ "$code" != granite ] && [ "$code" != base ] && ! grep -aq '^Loop time' "$log"; then
         die "$code ($tag) ran no loop; log: $log"
     fi
     read -r wall user sys rss < <(tail -1 "$work/time.txt")
@@ -90,6 +98,7 @@ echo "run.sh: load before: $(uptime | sed 's/.*load average/load average/')"
 echo "run.sh: $(lmp -h 2>/dev/null | grep -m1 'Large-scale' | sed 's/ *$//' || true)"
 echo "run.sh: $({ liggghts -log none -h 2>/dev/null || true; } | grep -m1 'Version' || true)"
 echo "run.sh: granite $("$granite" --version 2>/dev/null || echo '?')"
+[ -z "$base" ] || echo "run.sh: base $base: $("$base" --version 2>/dev/null || echo '?')"
 for c in $codes; do
     run_one "$c" "$work/one" 0 one
     run_one "$c" "$work/scene" 0 setup

@@ -54,13 +54,15 @@ def main():
         if r["spread"] > 0.15:
             print("note: %s's wall times spread over %.0f %% of their median: the machine was "
                   "busy, so the cpu column is the one to compare" % (code, 100 * r["spread"]))
-    g = res.get("granite")
-    for peer in ("liggghts", "lammps"):
-        p = res.get(peer)
-        if g and p:
-            print("granite/%-8s throughput: wall %.2fx  loop %.2fx  cpu %.2fx;  memory per "
-                  "particle %.2fx" % (peer, g["r_wall"] / p["r_wall"], g["r_loop"] / p["r_loop"],
-                                      g["r_cpu"] / p["r_cpu"], g["bpp"] / p["bpp"]))
+    for me in ("granite", "base"):
+        g = res.get(me)
+        for peer in ("liggghts", "lammps", "base"):
+            p = res.get(peer)
+            if g and p and peer != me and not (me == "base" and peer == "base"):
+                print("%s/%-8s throughput: wall %.2fx  loop %.2fx  cpu %.2fx;  memory per "
+                      "particle %.2fx" % (me, peer, g["r_wall"] / p["r_wall"],
+                                          g["r_loop"] / p["r_loop"], g["r_cpu"] / p["r_cpu"],
+                                          g["bpp"] / p["bpp"]))
 
 
 if __name__ == "__main__":
