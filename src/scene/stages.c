@@ -329,6 +329,11 @@ static int stage_end(gr_run *run, gr_diag *d)
     }
     if (!rc && st->layers > 0)
         gr_sim_colour_layers(run->sim, st->layers);
+    /* Deleting particles invalidated the forces: they are evaluated again now, with the
+     * walls of the stage that ends, so the next stage starts from the same forces whether
+     * or not this state is saved to (or later loaded from) the packing cache. */
+    if (!rc)
+        rc = gr_sim_ensure_forces(run->sim, d);
     if (!rc && st->cache)
         rc = gr_run_cache_save(run, run->stage, d);
     return rc;
