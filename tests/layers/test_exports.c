@@ -26,6 +26,13 @@ static int has(const names *s, const char *x)
     return 0;
 }
 
+static void names_free(names *s)
+{
+    for (int k = 0; k < s->n; k++)
+        free(s->v[k]);
+    s->n = 0;
+}
+
 static void add(names *s, const char *x)
 {
     assert_true(s->n < MAX_NAMES);
@@ -98,6 +105,8 @@ static void exports_are_the_public_api(void **state)
             print_message("declared GR_API but not exported: %s\n", decl.v[k]);
             bad++;
         }
+    names_free(&decl);
+    names_free(&exp);
     assert_int_equal(bad, 0);
 }
 
