@@ -15,7 +15,8 @@ foreach(kind "" _internal)
     GR_CLI="$<TARGET_FILE:granite_cli>"
     GR_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins")
 endforeach()
-target_link_libraries(gr_test_support PUBLIC granite ${CMOCKA_LIB} ${MATH_LIB})
+# the study too: tests of the paper's scenes offer it as the CLI does
+target_link_libraries(gr_test_support PUBLIC granite granite_belt_vortex ${CMOCKA_LIB} ${MATH_LIB})
 target_link_libraries(gr_test_support_internal PUBLIC granite_internal ${CMOCKA_LIB} ${MATH_LIB})
 
 file(GLOB GR_FIXTURE_PLUGINS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/plugins/*.c)

@@ -108,10 +108,16 @@ static int overlaps(const gen_ctx *gc, const place_grid *g, const double *x, dou
     return 0;
 }
 
+static int by_size_down(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x < y) - (x > y);
+}
+
 static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
 {
     char where[600];
-    double count = 0, attempts = 100;
+    double count = 0, attempts = 10000;   /* positions tried per particle */
     int rc = gr_sc_number(gc->sc, g, "count", 1, 1e8, &count, d);
     if (!rc)
         rc = gr_sc_number(gc->sc, g, "attempts", 1, 1e6, &attempts, d);
@@ -128,6 +134,7 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
     if (cells > 200000000)
         return gr_diag_set(d, GR_ERR_INVALID, "%s: region too large for the radius", WHERE(g));
     size_t base = gr_sim_count(gc->sim), want = (size_t)count;
+    double *radii = NULL;
     pg.head = malloc(cells * sizeof *pg.head);
     pg.next = malloc((base + want + 1) * sizeof *pg.next);   /* by global index */
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -138,14 +145,31 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
     for (size_t c = 0; c < cells; c++)
         pg.head[c] = -1;
     gsl_rng_set(rng, (unsigned long)ge->seed);
-    size_t placed = 0, tries = 0, max_tries = (size_t)(attempts * (double)want);
-    while (placed < want && tries < max_tries) {
-        tries++;
-        double r = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng), x[3] = {0};
-        for (int a = 0; a < dim; a++)
-            x[a] = ge->lo[a] + r + (ge->hi[a] - ge->lo[a] - 2 * r) * gsl_rng_uniform(rng);
-        if (overlaps(gc, &pg, x, r))
-            continue;
+    /* The radii are drawn first, from the distribution asked for, and placed largest
+     * first, each trying up to `attempts` positions: a dense fill then leaves the gaps to
+     * the small ones. (Redrawing the radius after each refused position let small grains
+     * through where large ones failed: the default scene had 2788 grains in the smallest
+     * tenth of [2, 3] mm and 1957 in the largest.) */
+    radii = malloc((want + 1) * sizeof *radii);
+    if (!radii) {
+        rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory placing particles");
+        goto done;
+    }
+    for (size_t k = 0; k < want; k++)
+        radii[k] = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng);
+    qsort(radii, want, sizeof *radii, by_size_down);
+    size_t placed = 0, per = (size_t)attempts;
+    bool fitted = true;
+    while (placed < want && fitted) {
+        double r = radii[placed], x[3] = {0};
+        fitted = false;
+        for (size_t t = 0; t < per && !fitted; t++) {
+            for (int a = 0; a < dim; a++)
+                x[a] = ge->lo[a] + r + (ge->hi[a] - ge->lo[a] - 2 * r) * gsl_rng_uniform(rng);
+            fitted = !overlaps(gc, &pg, x, r);
+        }
+        if (!fitted)
+            break;
         if ((rc = add(gc, ge, x, r, d)))
             goto done;
         long cell = pg_cell(&pg, x, dim);
@@ -155,9 +179,11 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
     }
     if (placed < want)
         rc = gr_diag_set(d, GR_ERR_INVALID, "%s: placed only %zu of %zu non-overlapping "
-                         "particles in the region after %zu tries (enlarge the region or "
-                         "lower count)", WHERE(g), placed, want, tries);
+                         "particles in the region: particle %zu (r = %g m) found no free place "
+                         "in %zu tries (enlarge the region, lower count or raise attempts)",
+                         WHERE(g), placed, want, placed + 1, radii[placed], per);
 done:
+    free(radii);
     free(pg.head);
     free(pg.next);
     gsl_rng_free(rng);
