@@ -157,7 +157,8 @@ enum {
     GR_NEED_KN = 1u << 3,        /* normal tangent stiffness from the normal slot */
     GR_NEED_MATERIAL = 1u << 4,  /* per-contact material ids mi, mj */
     GR_NEED_FT = 1u << 5,        /* tangential force from the tangential slot */
-    GR_NEED_INERTIA = 1u << 6    /* effective moment of inertia ieff */
+    GR_NEED_INERTIA = 1u << 6,   /* effective moment of inertia ieff */
+    GR_NEED_CONTACTS = 1u << 7   /* ABI 1.2: zi, zj, bounds on each particle's contacts */
 };
 enum {
     GR_PROVIDE_FN = 1u << 0,     /* writes fn */
@@ -198,6 +199,11 @@ typedef struct gr_contact_batch {
     double *kn;               /* dFn/ddelta, for damping laws */
     double *ft[3];            /* tangential force on i */
     double *mr[3];            /* rolling torque on i */
+    /* ABI 1.2, GR_NEED_CONTACTS (NULL otherwise): an upper bound on the number of contacts
+     * particle i (zi) and j (zj; 1 for a wall) can have in this force evaluation, >= 1:
+     * its neighbour-list pairs plus two per wall. A law that must share something among a
+     * particle's contacts (model A's clamp) divides by it. */
+    const int32_t *zi, *zj;
 } gr_contact_batch;
 
 /* ---- boundaries ------------------------------------------------------------------------ */
@@ -254,6 +260,12 @@ typedef struct gr_boundary_ops {
      * about the particles it found within a neighbour skin of the boundary at the last
      * neighbour-list build, instead of about every particle every step. */
     int (*fixed)(void *self);
+    /* ABI 1.2 (may be NULL): the unit normal of the boundary's mean surface, into the
+     * material, for a boundary whose parts are tilted (a rough floor's discs or teeth): wall
+     * stresses then project the total contact force on this normal and on the hit's tangent,
+     * so a grain resting in a pocket loads the floor by its weight. NULL: each part's own
+     * normal is the wall's (a plane). */
+    void (*measure_normal)(void *self, double n[3]);
 } gr_boundary_ops;
 
 /* ---- the descriptor -------------------------------------------------------------------- */

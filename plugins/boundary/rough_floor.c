@@ -451,6 +451,16 @@ static double rough_measure_length(void *self)
     return ((const rough *)self)->measure;
 }
 
+/* the profile's mean surface is horizontal, its material above (+y): the wall stresses project
+ * the whole contact force on it, not on each disc's or tooth's tilted normal */
+static void rough_measure_normal(void *self, double n[3])
+{
+    (void)self;
+    n[0] = 0.0;
+    n[1] = 1.0;
+    n[2] = 0.0;
+}
+
 /* fixed unless the profile translates */
 static int rough_fixed(void *self)
 {
@@ -464,6 +474,7 @@ static const gr_boundary_ops rough_ops = {
     .outside = rough_outside,
     .measure_length = rough_measure_length,
     .fixed = rough_fixed,
+    .measure_normal = rough_measure_normal,
 };
 
 static const void *rough_extension(void *self, const char *name)
@@ -475,7 +486,7 @@ static const void *rough_extension(void *self, const char *name)
 }
 
 static const gr_plugin rough_plugin = {
-    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, NAME, "1.0.0",
+    GR_PLUGIN_INIT(GR_KIND_BOUNDARY, NAME, "1.1.0",
                    "rigid rough profile (fixed spheres or sawtooth), optionally translating"),
     .params = rough_spec,
     .create = rough_create,

@@ -8,9 +8,29 @@
  * as here, drops the twisting part (w.n) n before taking the direction.
  *
  * The raw law is a sign function of w: at rest it flips every step and makes the particle
- * jitter. The optional clamp caps |M| at ieff |w| / dt, the torque that brings the relative
- * rolling to zero in one step (d(w_i - w_j)/dt = M / ieff for a torque pair +M on i, -M on j),
- * so the torque can stop a rotation but never reverse it.
+ * jitter. The optional clamp caps each contact's torque so that the capped torques alone
+ * never add rotational energy, for any number of contacts. For contact c between i and j
+ * with relative rolling w_c, the cap is
+ *
+ *   |M_c| <= ieff_c |w_c| / (z_c dt),   z_c = max(z_i, z_j),
+ *
+ * z_i an upper bound on particle i's contacts in this force evaluation (the engine's
+ * GR_NEED_CONTACTS: its neighbour-list pairs, plus two for each wall it is near). Why: where
+ * the cap binds, M_c = -l_c w_c with l_c <= ieff_c / (z_c dt); elsewhere the raw torque is
+ * smaller, l_c smaller still. One step is then w' = (1 - dt J^-1 L) w, L the graph Laplacian
+ * of the l_c (a positive semi-definite block per contact: the rolling projection in 3D), J
+ * the inertias. By Gershgorin the eigenvalues of dt J^-1/2 L J^-1/2 lie in
+ * [0, 2 max_i dt sum_c l_c / I_i], and dt sum_c l_c <= sum_c ieff_c / z_c <= I_i because
+ * ieff_c <= I_i and i has at most z_i <= z_c contacts. So every eigenvalue of the step's
+ * matrix 1 - dt J^-1 L lies in [-1, 1]: the inertia-weighted norm of the spins, sum I w^2,
+ * never grows under these torques, and a patch at rest stays at rest. (Between two equal
+ * spheres ieff = I / 2, so there the eigenvalues stay in [0, 1]: no overshoot either.)
+ * Capping each contact at ieff |w| / dt alone (earlier versions) let a particle with k
+ * contacts change its spin by up to k / 2 of itself per step: an overshoot for k > 2 and
+ * growth for k > 4.
+ *
+ * The price is a creep under a steady holding torque T: the cap binds at w = z dt T / ieff,
+ * proportional to dt (model C's spring holds without it).
  */
 #include <granite/plugin_util.h>
 
@@ -33,8 +53,9 @@ static const gr_param_spec params[] = {
      "mu_r * r* * |F_n| with r* = r_i r_j / (r_i + r_j) (r_i at a wall); 0 turns the law off.",
      0},
     {"clamp", GR_PARAM_BOOL, "1", 1.0, NULL, 0.0, 1.0,
-     "true: cap |M| at ieff * |w_roll| / dt so the torque never reverses the relative rolling "
-     "within one step and a particle at rest stays at rest. false: the raw law of Ai et al. "
+     "true: cap |M| at ieff |w_roll| / (z dt), z a bound on the contacts of the pair's "
+     "busier particle, so the torques alone never add rotational energy for any number of "
+     "contacts and a particle at rest stays at rest. false: the raw law of Ai et al. "
      "model A; at rest its torque flips sign every step, so the relative spin of a resting "
      "pair oscillates about zero with a step of about mu_r r* |F_n| dt / ieff. That is the "
      "documented behaviour of the raw law, not a bug.",
@@ -54,7 +75,7 @@ static int check_batch(const model *m, const gr_contact_batch *b, gr_diag *d)
     if (b->dim == 3)
         ok = ok && b->wr[0] && b->wr[1] && b->mr[0] && b->mr[1] && b->nrm[0] && b->nrm[1] &&
              b->nrm[2];
-    ok = ok && b->ieff;   /* read even without clamp, to keep the loops branch-free */
+    ok = ok && b->ieff && b->zi && b->zj;   /* read even without clamp: branch-free loops */
     if (!ok)
         return gr_diag_set(d, GR_ERR_PLUGIN, "rolling 'a': batch lacks an input or output array "
                            "(dim %d)", b->dim);
@@ -75,11 +96,13 @@ static void run_2d(const model *m, gr_contact_batch *b)
     const double *restrict fn = b->fn;
     const double *restrict r = b->reff;
     const double *restrict ie = b->ieff;
+    const int32_t *restrict zi = b->zi, *restrict zj = b->zj;
     double *restrict mz = b->mr[2];
 
     for (size_t k = 0; k < n; k++) {
         const double raw = mu * r[k] * fabs(fn[k]);
-        const double cap = ie[k] * fabs(w[k]) * inv_dt + no_cap;
+        const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
+        const double cap = ie[k] * fabs(w[k]) * inv_dt / z + no_cap;
         const double t = cap < raw ? cap : raw;   /* a select, not fmin: vectorises */
         mz[k] = w[k] != 0.0 ? -copysign(t, w[k]) : 0.0;   /* none at exact rest */
     }
@@ -96,6 +119,7 @@ static void run_3d(const model *m, gr_contact_batch *b)
     const double *restrict fn = b->fn;
     const double *restrict r = b->reff;
     const double *restrict ie = b->ieff;
+    const int32_t *restrict zi = b->zi, *restrict zj = b->zj;
     double *restrict mx = b->mr[0], *restrict my = b->mr[1], *restrict mz = b->mr[2];
 
     for (size_t k = 0; k < n; k++) {
@@ -105,7 +129,8 @@ static void run_3d(const model *m, gr_contact_batch *b)
         const double full2 = wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k];
         const double len = sqrt(roll2);
         const double raw = mu * r[k] * fabs(fn[k]);
-        const double cap = ie[k] * len * inv_dt + no_cap;
+        const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
+        const double cap = ie[k] * len * inv_dt / z + no_cap;
         const double t = cap < raw ? cap : raw;
         /* exact rest (0 > 0 is false) and twist round-off get no torque; selects, not a
          * guarded division, so the loop stays branch-free */
@@ -131,11 +156,11 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_INIT(GR_KIND_ROLLING, "a", "1.0.0",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "a", "1.1.0",
                    "constant directional torque, M = -w_hat mu_r r* |F_n| (Ai et al. 2011 model "
-                   "A; reference problem eq. 3), optionally clamped so it never reverses rolling"),
+                   "A; reference problem eq. 3), optionally clamped so it never adds rotational energy"),
     .params = params,
-    .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_INERTIA,
+    .needs = GR_NEED_OMEGA | GR_NEED_FN | GR_NEED_INERTIA | GR_NEED_CONTACTS,
     .provides = GR_PROVIDE_TORQUE,
     .create = create,
     .destroy = gr_self_free,

@@ -8,10 +8,16 @@
  *   M_d = -C_r w_roll  below M_m, 0 at M_m  (Ai's f = 0 in model C)
  *   M   = M_k + M_d
  *   k_r = kr_factor * k_n * mu_r^2 * r*^2  (Ai et al.: kr_factor = 2.25, stated for 3D)
+ *
+ * k_n is the secant normal stiffness F_n / delta: Ai et al. state the law for a linear
+ * spring (F_n = k_n delta, where secant and tangent agree), and LIGGGHTS's epsd takes the
+ * k_n of its Hertz model, F_n = k_n delta with k_n = 4/3 E* sqrt(R* delta). The batch's
+ * kn is the tangent dF_n/ddelta (2 E* sqrt(R* delta) for Hertz), so k_n = kn / p for a
+ * normal law F_n ~ delta^p (p from the chain: 1.5 for Hertz, 1 for linear).
  *   C_r = damping * 2 sqrt(I_r k_r)
  *
- * The same law is LIGGGHTS "rolling_friction epsd" (2.25 fixed) and "epsd3" (the prefactor
- * is the user's coeffRollingStiffness).
+ * The same law as LIGGGHTS "rolling_friction epsd" (2.25 fixed, k_n its Hertz secant) and
+ * "epsd3" (the prefactor is the user's coeffRollingStiffness).
  *
  * 2D. I found no 2D prefactor in the sources I could check: LIGGGHTS applies 2.25 in 2D as
  * well, and Iwashita & Oda's disc model (LIGGGHTS "epsd2") ties k_r to the tangential
@@ -34,9 +40,10 @@
 
 #include <math.h>
 
-/* a plain copy of the parameters, in spec order */
+/* a plain copy of the parameters, in spec order, then the normal law's exponent */
 typedef struct model {
     double mu_r, damping, kr_factor;
+    double exponent;   /* F_n ~ delta^p: the secant stiffness is the batch's kn / p */
 } model;
 
 /* I_r / ieff for solid spheres, see the head of the file */
@@ -47,7 +54,8 @@ static const gr_param_spec params[] = {
      "rolling resistance coefficient, tan of the steepest incline a sphere rests on "
      "(0.364 = tan 20 deg). The spring torque saturates at the full-mobilisation torque "
      "mu_r r* |F_n| (r* = r_i r_j / (r_i + r_j), r_i at a wall), and it sets the rolling "
-     "stiffness k_r = kr_factor k_n mu_r^2 r*^2 (k_n: tangent stiffness of the normal law). "
+     "stiffness k_r = kr_factor k_n mu_r^2 r*^2 (k_n: secant stiffness F_n / delta of the "
+     "normal law, as LIGGGHTS epsd). "
      "0 turns the law off.",
      0},
     {"damping", GR_PARAM_DOUBLE, "1", 0.3, NULL, 0.0, 1.0,
@@ -66,7 +74,10 @@ static const gr_param_spec params[] = {
 
 static int create(const gr_params *p, void **self, gr_diag *d)
 {
-    return gr_params_copy(p, sizeof(model), self, d);
+    int rc = gr_params_copy(p, sizeof(model), self, d);
+    if (rc == GR_OK)
+        ((model *)*self)->exponent = p->normal_exponent > 0.0 ? p->normal_exponent : 1.0;
+    return rc;
 }
 
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
@@ -92,12 +103,15 @@ static double *state_at(const gr_contact_batch *b, size_t k)
     return (double *)((char *)b->state + k * b->state_stride);
 }
 
-/* Rolling stiffness and damping coefficient of one contact. A softening normal law may report
- * k_n < 0; the spring then has no stiffness rather than a NaN damping. */
+/* Rolling stiffness and damping coefficient of one contact, from the secant normal
+ * stiffness F_n / delta = kn / p (the batch's kn is the tangent dF_n/ddelta). A softening
+ * normal law may report k_n < 0; the spring then has no stiffness rather than a NaN
+ * damping. */
 static void coefficients(const model *m, double kn, double r, double ie, double *kr,
                          double *cr)
 {
-    *kr = m->kr_factor * (kn > 0.0 ? kn : 0.0) * m->mu_r * m->mu_r * r * r;
+    const double ks = (kn > 0.0 ? kn : 0.0) / m->exponent;
+    *kr = m->kr_factor * ks * m->mu_r * m->mu_r * r * r;
     *cr = m->damping * 2.0 * sqrt(IR_PER_IEFF * ie * *kr);
 }
 
@@ -196,7 +210,7 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 }
 
 static const gr_plugin descriptor = {
-    GR_PLUGIN_INIT(GR_KIND_ROLLING, "c", "1.0.0",
+    GR_PLUGIN_INIT(GR_KIND_ROLLING, "c", "1.1.0",
                    "elastic-plastic spring-dashpot rolling torque (EPSD, Ai et al. 2011 model "
                    "C): spring k_r capped at mu_r r* |F_n|, viscous damping below the cap"),
     .params = params,

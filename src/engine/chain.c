@@ -76,6 +76,22 @@ static void zero_outputs(gr_batch_buf *bb, size_t n, int dim)
     }
 }
 
+/* GR_NEED_CONTACTS: each contact's particles' bounds (a wall's side: 1) */
+static void fill_bounds(const gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n)
+{
+    gr_contact_batch *b = &bb->b;
+    if (!(ch->needs & GR_NEED_CONTACTS)) {
+        b->zi = b->zj = NULL;
+        return;
+    }
+    for (size_t k = 0; k < n; k++) {
+        bb->zi[k] = sim->deg[bb->i[k]];
+        bb->zj[k] = bb->j[k] >= 0 ? sim->deg[bb->j[k]] : 1;
+    }
+    b->zi = bb->zi;
+    b->zj = bb->zj;
+}
+
 /* A law that fails stops the run, with or without a message of its own (ABI 1.2): the
  * status is the plugin's when it is one of gr_status, else GR_ERR_PLUGIN. */
 static int compute_failed(const gr_sim *sim, const gr_slot *sl, int s, int rc, gr_diag *d)
@@ -98,6 +114,7 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
     zero_outputs(bb, n, sim->dim);
     if (S)
         gr_hist_gather(bb, n, S);
+    fill_bounds(sim, bb, ch, n);
     /* guard steps only (guards.c): inputs sane, and which slot made a non-finite value */
     if (sim->guard.now && gr_guard_inputs(sim, bb, n, d))
         return d->status;

@@ -77,6 +77,8 @@ typedef struct gr_wall {
     /* a fixed boundary (ops->fixed) is asked only about its candidates: the particles
      * within a skin of it at the neighbour build numbered cand_build (src/engine/walls.c) */
     bool full_scan;            /* gr_sim_tuning.wall_full_scan: never candidates */
+    bool has_mnormal;          /* the boundary gives its mean normal (measure_normal) */
+    double mnormal[3];
     bool cand_ok;
     size_t cand_build;
     int32_t *cand;
@@ -97,6 +99,7 @@ typedef struct gr_batch_buf {
     int wall;                  /* -1 for particle pairs */
     double cp[3][GR_BATCH];    /* wall contact point, for heights and torques */
     double tan_[3][GR_BATCH];
+    int32_t zi[GR_BATCH], zj[GR_BATCH];   /* GR_NEED_CONTACTS */
 } gr_batch_buf;
 
 typedef struct gr_pool gr_pool;
@@ -159,6 +162,11 @@ struct gr_sim {
     long check_every;
     bool escape_delete;
     gr_guards guard;
+    /* GR_NEED_CONTACTS: per particle, its neighbour-list pairs plus two per wall, an upper
+     * bound on its contacts until the next build (deg_build: the build it belongs to) */
+    int32_t *deg;
+    size_t degcap, deg_build;
+    bool deg_ok;
     /* left pending by gr_contact_forces(defer): the parallel reduction, a kick by pend_h */
     bool pend_reduce, pend_kick;
     double pend_h;
@@ -190,6 +198,12 @@ void gr_kick_slice(gr_particles *p, int dim, double h, size_t lo, size_t hi);
 void gr_slice_of(size_t n, int w, int nw, size_t *lo, size_t *hi);
 bool gr_first_pass_range(const gr_sim *sim, int w, int nw, size_t *it, size_t *lo, size_t *hi);
 int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr_diag *d);
+/* the contact bounds of GR_NEED_CONTACTS for the current neighbour list (pairs.c), with
+ * each wall's share added by walls.c */
+int gr_contact_bounds(gr_sim *sim, gr_diag *d);
+int gr_walls_add_bounds(gr_sim *sim, int32_t *deg, gr_diag *d);
+/* a wall's mean normal from its boundary (ABI 1.2 measure_normal), when it has one */
+void gr_wall_measure_normal(gr_wall *w);
 /* history of the n batch entries between bb->hist and where each lives (bb->home) */
 void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S);
 void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S);

@@ -740,9 +740,49 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
     return rc;
 }
 
+/* whether some chain (the pairs' or a wall's) shares something among contacts */
+static bool needs_bounds(const gr_sim *sim)
+{
+    uint32_t need = sim->chain.needs;
+    for (int k = 0; k < sim->nwalls; k++)
+        need |= sim->walls[k].chain.needs;
+    return need & GR_NEED_CONTACTS;
+}
+
+int gr_contact_bounds(gr_sim *sim, gr_diag *d)
+{
+    const gr_neigh *nb = &sim->nb;
+    size_t n = sim->p.n;
+    if (n + 1 > sim->degcap) {
+        int32_t *dg = realloc(sim->deg, (n + 1) * sizeof *dg);
+        if (!dg)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for contact bounds");
+        sim->deg = dg;
+        sim->degcap = n + 1;
+    }
+    for (size_t i = 0; i < n; i++)
+        sim->deg[i] = 0;
+    for (size_t i = 0; i < nb->nrows; i++)
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
+            sim->deg[i]++;
+            sim->deg[nb->j[k]]++;
+        }
+    int rc = gr_walls_add_bounds(sim, sim->deg, d);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < n; i++)
+        sim->deg[i] = sim->deg[i] > 0 ? sim->deg[i] : 1;
+    sim->deg_build = nb->builds;
+    sim->deg_ok = true;
+    return GR_OK;
+}
+
 int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
 {
     int rc;   /* nothing is pending here: advance() or gr_sim_compute_forces() settled it */
+    if (needs_bounds(sim) && (!sim->deg_ok || sim->deg_build != sim->nb.builds) &&
+        (rc = gr_contact_bounds(sim, d)))
+        return rc;
     if (sim->pool && sim->nb.npairs > 4096) {
         rc = pairs_parallel(sim, d);
     } else {

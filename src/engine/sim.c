@@ -51,6 +51,7 @@ static int take_walls(gr_sim *sim, gr_sim_def *def, gr_diag *d)
             return gr_diag_set(d, w->name ? GR_ERR_PLUGIN : GR_ERR_NOMEM, "wall '%s': boundary "
                                "'%s' (%s) gives no contact operations", w->name ? w->name : "?",
                                w->slot.desc->name, w->slot.file);
+        gr_wall_measure_normal(w);
     }
     return GR_OK;
 }
@@ -174,6 +175,7 @@ void gr_sim_destroy(gr_sim *sim)
     gr_chain_release(&sim->chain, NULL);
     gr_neigh_free(&sim->nb);
     gr_particles_free(&sim->p);
+    free(sim->deg);
     if (sim->bb)
         free(sim->bb->hist);
     free(sim->bb);
@@ -259,6 +261,7 @@ void gr_sim_wall_rebind(gr_sim *sim, int w, void *self, gr_value *values, int nv
     wl->slot.values = values;
     wl->slot.nvalues = nvalues;
     wl->ops = wl->slot.desc->extension(self, GR_EXT_BOUNDARY);
+    gr_wall_measure_normal(wl);
     gr_sim_layout_changed(sim);   /* a wall may have moved: find its candidates again */
 }
 

@@ -75,14 +75,18 @@ static void apply_walls(emit_ctx *c, size_t n)
         if (listed)
             note_hit(sim, i);
         if (measure) {
-            double ftt = 0;
+            double ftt = 0, fN = 0, fT = 0;
             for (int a = 0; a < dim; a++) {
                 st->force[a] -= F[a];
                 ftt += bb->ft[a][k] * bb->tan_[a][k];
+                fN += F[a] * c->w->mnormal[a];
+                fT += F[a] * bb->tan_[a][k];
             }
             st->contacts++;
-            st->fn += bb->fn[k];
-            st->ft -= ftt;
+            /* a plane: the part's normal is the wall's, and fn, ft its own components; a
+             * tilted part (a rough floor's disc): the whole force on the mean surface */
+            st->fn += c->w->has_mnormal ? fN : bb->fn[k];
+            st->ft -= c->w->has_mnormal ? fT : ftt;
             st->height = fmax(st->height, bb->cp[up][k] - c->w->floor_level);
             /* z torque of the force on the wall about the moment point, at the contact point */
             double rx = bb->cp[0][k] - sim->moment_point[0];
@@ -286,13 +290,28 @@ void gr_sim_layout_changed(gr_sim *sim)
     for (int k = 0; k < sim->nwalls; k++)
         sim->walls[k].cand_ok = false;
     sim->ws.dirty = true;
+    sim->deg_ok = false;   /* indices moved, or another list: the bounds are recounted */
 }
 
-static bool wall_fixed(const gr_wall *w)
+void gr_wall_measure_normal(gr_wall *w)
+{
+    size_t end = offsetof(gr_boundary_ops, measure_normal) + sizeof w->ops->measure_normal;
+    w->has_mnormal = w->ops->struct_size >= end && w->ops->measure_normal;
+    if (w->has_mnormal)
+        w->ops->measure_normal(w->slot.self, w->mnormal);
+}
+
+/* the boundary's geometry never moves (ABI 1.1 fixed) */
+static bool boundary_fixed(const gr_wall *w)
 {
     size_t end = offsetof(gr_boundary_ops, fixed) + sizeof w->ops->fixed;
-    return w->ops->struct_size >= end && w->ops->fixed && w->ops->fixed(w->slot.self) == 1 &&
-           !w->full_scan;
+    return w->ops->struct_size >= end && w->ops->fixed && w->ops->fixed(w->slot.self) == 1;
+}
+
+/* asked only about its candidates (unless the diagnosis switch asks about all) */
+static bool wall_fixed(const gr_wall *w)
+{
+    return boundary_fixed(w) && !w->full_scan;
 }
 
 static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
@@ -337,6 +356,29 @@ static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
     w->cand_ok = rc == GR_OK;
     w->cand_build = sim->nb.builds;
     return rc;
+}
+
+/* GR_NEED_CONTACTS: two contacts per wall a particle can reach (a plane gives one, a grain
+ * in a rough floor's pocket two): the candidates of a fixed wall, every particle of one
+ * that moves */
+int gr_walls_add_bounds(gr_sim *sim, int32_t *deg, gr_diag *d)
+{
+    for (int k = 0; k < sim->nwalls; k++) {
+        gr_wall *w = &sim->walls[k];
+        if (!boundary_fixed(w)) {   /* the same bounds whether or not it scans everything */
+            for (size_t i = 0; i < sim->p.n; i++)
+                deg[i] += 2;
+            continue;
+        }
+        if (!w->cand_ok || w->cand_build != sim->nb.builds) {
+            int rc = find_candidates(sim, w, d);
+            if (rc)
+                return rc;
+        }
+        for (size_t q = 0; q < w->ncand; q++)
+            deg[w->cand[q]] += 2;
+    }
+    return GR_OK;
 }
 
 /* the particles wall w is asked about this step: its candidates, or all */

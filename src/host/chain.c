@@ -47,7 +47,8 @@ int gr_slot_resolve(gr_slot *slot, gr_kind kind, const config_setting_t *group,
 }
 
 /* What the engine itself provides to every slot. */
-#define CORE_PROVIDES (GR_NEED_OMEGA | GR_NEED_VT | GR_NEED_MATERIAL | GR_NEED_INERTIA)
+#define CORE_PROVIDES (GR_NEED_OMEGA | GR_NEED_VT | GR_NEED_MATERIAL | GR_NEED_INERTIA | \
+                       GR_NEED_CONTACTS)
 
 static int check_needs(const gr_chain *ch, const char *who, gr_diag *d)
 {
@@ -121,7 +122,7 @@ int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain
         if (config_setting_lookup_string(g, "law", &law) && !strcmp(law, "none"))
             continue;   /* an explicitly empty slot, also over an inherited law; other keys of
                          * the group are ignored so `--set ...law=none` switches a law off */
-        if (s == 1)
+        if (s >= 1)   /* damping and later slots see the normal law's exponent */
             p.normal_exponent = normal_exponent(&ch->slot[0]);
         int rc = gr_slot_resolve(&ch->slot[s], (gr_kind)s, g, file, reg, &p, d);
         if (rc)

@@ -22,9 +22,9 @@
  * the median centre (2D: |x - x_c|, so both flanks pool; 3D: the horizontal distance),
  * measured from the lowest grain's bottom; a least-squares line through the bins between
  * 20% and 80% of the heap height, so the rounded top and the toe of runaway grains are left
- * out. The same measurement as `granite ab` reports. Over three seeds the angle scatters
- * by about 1.5 deg for one mu_r, while the steps between mu_r = 0.05, 0.2 and 0.5 are 1-7
- * deg, so the test asserts only the order.
+ * out: gr_observe_repose_angle, the measurement `granite ab` reports. Over three seeds the
+ * angle scatters by about 1.5 deg for one mu_r, while the steps between mu_r = 0.05, 0.2
+ * and 0.5 are 1-7 deg: the test asserts the order of the means of three pours.
  */
 #include "support.h"
 
@@ -48,6 +48,7 @@ typedef struct pile_case {
     int dim;
     const char *law;        /* "a" (clamped) or "c" */
     double mu_r;
+    int seed;
 } pile_case;
 
 static void scene_text(const pile_case *pc, char *text, size_t n)
@@ -71,13 +72,13 @@ static void scene_text(const pile_case *pc, char *text, size_t n)
              "walls = ( { name = \"floor\"; law = \"rough-floor\"; radius = 0.005;"
              " spacing = 0.01; x_min = %s; x_max = %s; y = -0.005; %s } );\n"
              "particles = ( { generator = \"random\"; count = %d; min = %s; max = %s;"
-             " radius = [0.004, 0.006]; seed = 7; } );\n"
+             " radius = [0.004, 0.006]; seed = %d; } );\n"
              "time = { step = \"auto\"; fraction = 0.2; };\n"
              "stages = ( { name = \"pour\"; duration = %#g; until_ke = %.6e; min_time = 0.5; } );\n",
              pc->dim, d3 ? "[0.0, -9.81, 0.0]" : "[0.0, -9.81]", rolling,
              d3 ? "-0.5" : "-1.0", d3 ? "0.5" : "1.0", d3 ? "z_min = -0.5; z_max = 0.5;" : "",
              d3 ? 300 : 500, d3 ? "[-0.042, 0.0, -0.042]" : "[-0.15, 0.0]",
-             d3 ? "[0.042, 0.084, 0.042]" : "[0.15, 0.3]", DURATION, UNTIL_KE);
+             d3 ? "[0.042, 0.084, 0.042]" : "[0.15, 0.3]", pc->seed, DURATION, UNTIL_KE);
 }
 
 static double mean(const double *x, size_t n)
@@ -88,93 +89,6 @@ static double mean(const double *x, size_t n)
     return s / (double)n;
 }
 
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median(const double *x, size_t n)
-{
-    double *w = malloc(n * sizeof *w);
-    assert_non_null(w);
-    memcpy(w, x, n * sizeof *w);
-    qsort(w, n, sizeof *w, cmp);
-    double m = n % 2 ? w[n / 2] : 0.5 * (w[n / 2 - 1] + w[n / 2]);
-    free(w);
-    return m;
-}
-
-/* horizontal distance of grain i from the centre c (x, and z in 3D) */
-static double rho(const gr_sim *sim, size_t i, const double *c)
-{
-    double dx = gr_sim_field(sim, GR_FIELD_POSITION, 0)[i] - c[0], dz = 0;
-    if (gr_sim_dim(sim) == 3)
-        dz = gr_sim_field(sim, GR_FIELD_POSITION, 2)[i] - c[1];
-    return sqrt(dx * dx + dz * dz);
-}
-
-/* slope of the line through the bins between 20% and 80% of the height H */
-static double flank_deg(const double *top, size_t nb, double width, double H)
-{
-    double s1 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (size_t b = 0; b < nb; b++) {
-        if (!(top[b] >= 0.2 * H && top[b] <= 0.8 * H))
-            continue;
-        double x = ((double)b + 0.5) * width;
-        s1 += 1;
-        sx += x;
-        sy += top[b];
-        sxx += x * x;
-        sxy += x * top[b];
-    }
-    if (s1 < 3)
-        fail_msg("heap too flat to fit a flank (%g bins, height %g m)", s1, H);
-    return atan(-(s1 * sxy - sx * sy) / (s1 * sxx - sx * sx)) * 180.0 / M_PI;
-}
-
-static double repose_deg(const gr_sim *sim)
-{
-    size_t n = gr_sim_count(sim);
-    const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
-    const double *y = gr_sim_field(sim, GR_FIELD_POSITION, 1);
-    double c[2] = {median(gr_sim_field(sim, GR_FIELD_POSITION, 0), n), 0};
-    if (gr_sim_dim(sim) == 3)
-        c[1] = median(gr_sim_field(sim, GR_FIELD_POSITION, 2), n);
-    double base = INFINITY, far = 0, width = 2 * mean(r, n), H = 0;
-    for (size_t i = 0; i < n; i++) {
-        base = fmin(base, y[i] - r[i]);
-        far = fmax(far, rho(sim, i, c));
-    }
-    size_t nb = (size_t)(far / width) + 1;
-    double *top = malloc(nb * sizeof *top);
-    assert_non_null(top);
-    for (size_t b = 0; b < nb; b++)
-        top[b] = -1;
-    for (size_t i = 0; i < n; i++) {
-        size_t b = (size_t)(rho(sim, i, c) / width);
-        top[b] = fmax(top[b], y[i] + r[i] - base);
-        H = fmax(H, top[b]);
-    }
-    double angle = flank_deg(top, nb, width, H);
-    free(top);
-    return angle;
-}
-
-static double translational_ke(const gr_sim *sim)
-{
-    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0);
-    double e = 0;
-    for (size_t i = 0; i < gr_sim_count(sim); i++) {
-        double v2 = 0;
-        for (int a = 0; a < gr_sim_dim(sim); a++) {
-            double v = gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i];
-            v2 += v * v;
-        }
-        e += 0.5 * m[i] * v2;
-    }
-    return e;
-}
 
 /* the step hook: when the translational energy per grain last went below the threshold */
 typedef struct settle_track {
@@ -186,7 +100,7 @@ static void on_step(const gr_sim *sim, void *user)
     settle_track *st = user;
     if (gr_sim_steps(sim) % 20)
         return;
-    double ke = translational_ke(sim) / (double)gr_sim_count(sim);
+    double ke = gr_observe_translational_ke(sim) / (double)gr_sim_count(sim);
     if (ke >= st->threshold)
         st->since = NAN;
     else if (isnan(st->since))
@@ -209,7 +123,7 @@ static double watch_ke(gr_sim *sim, double span)
     for (long k = 0; k < chunks; k++) {
         if (gr_sim_step(sim, 20, &d))
             fail_msg("step failed: %s", d.msg);
-        most = fmax(most, translational_ke(sim) / (double)gr_sim_count(sim));
+        most = fmax(most, gr_observe_translational_ke(sim) / (double)gr_sim_count(sim));
     }
     return most;
 }
@@ -238,9 +152,9 @@ static double run_pile(const pile_case *pc)
         fail_msg("%dD model %s mu_r = %g: run failed: %s", pc->dim, pc->law, pc->mu_r, d.msg);
     double wall = now() - t0, t_rest = gr_sim_time(sim);
     long steps = gr_sim_steps(sim);
-    double ket = translational_ke(sim) / (double)n / mgd;
+    double ket = gr_observe_translational_ke(sim) / (double)n / mgd;
     double ke = gr_sim_kinetic_energy(sim) / (double)n / mgd;
-    double angle = repose_deg(sim);
+    double angle = gr_observe_repose_angle(sim, 1);
     double after = watch_ke(sim, AFTER) / mgd;
     print_message("%dD model %s mu_r = %.2f: %zu grains, quiet at %.2f s (%ld steps, %.1f s "
                   "wall; translational KE below REST since %.2f s), KE per grain %.2g m g d "
@@ -251,11 +165,14 @@ static double run_pile(const pile_case *pc)
     gr_run_destroy(run);
     gr_scenario_free(sc);
     gr_registry_close(reg);
-    if (!(t_rest < DURATION - 1e-3 && ket < REST))
+    /* At rest by the translational energy (a grain may keep spinning about its contact
+     * normal in 3D, which no law here resists, and hold the stage's total-energy end off
+     * until DURATION): below REST before the end, and still at the end. */
+    if (!(st.since < DURATION - 1e-3 && ket < REST))
         fail_msg("%dD model %s mu_r = %g: not at rest after %g s (translational KE per grain "
                  "%g m g d, limit %g)", pc->dim, pc->law, pc->mu_r, t_rest, ket, REST);
     /* Model C holds a heap statically (its spring carries the load), so the heap must stay at
-     * rest. Clamped model A only slows a held grain to a creep of w = dt T / I (see
+     * rest. Clamped model A only slows a held grain to a creep of w = z dt T / I (see
      * test_rolling's incline case), so an A heap keeps creeping and now and then sheds a
      * grain: printed above, not asserted. */
     if (!strcmp(pc->law, "c") && !(after < REST))
@@ -264,18 +181,28 @@ static double run_pile(const pile_case *pc)
     return angle;
 }
 
+/* The angle of each mu_r as the mean over SEEDS packings: one chaotic pour per mu_r cannot
+ * tell a step of 1-2 deg from the scatter between pours (~1.5 deg), the mean of three can. */
+#define SEEDS 3
 static void piles(int dim, const char *law)
 {
     const double mu_r[3] = {0.05, 0.2, 0.5};
     double angle[3];
     for (int k = 0; k < 3; k++) {
-        pile_case pc = {dim, law, mu_r[k]};
-        angle[k] = run_pile(&pc);
+        double sum = 0;
+        for (int s = 0; s < SEEDS; s++) {
+            pile_case pc = {dim, law, mu_r[k], 7 + s};
+            sum += run_pile(&pc);
+        }
+        angle[k] = sum / SEEDS;
+        print_message("%dD model %s mu_r = %.2f: mean angle of repose %.2f deg over %d "
+                      "pours\n", dim, law, mu_r[k], angle[k], SEEDS);
     }
     for (int k = 0; k + 1 < 3; k++)
         if (!(angle[k + 1] > angle[k]))
             fail_msg("%dD model %s: angle of repose %.2f deg at mu_r = %g is not above %.2f deg "
-                     "at mu_r = %g", dim, law, angle[k + 1], mu_r[k + 1], angle[k], mu_r[k]);
+                     "at mu_r = %g (means of %d pours)", dim, law, angle[k + 1], mu_r[k + 1],
+                     angle[k], mu_r[k], SEEDS);
 }
 
 static void pile_2d_a(void **state) { (void)state; piles(2, "a"); }

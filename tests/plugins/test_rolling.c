@@ -201,13 +201,14 @@ static void incline_rest_and_roll(void **state)
         if (!(fabs(rest.acc) < 0.01 * a_scale))
             fail_msg("%s: accelerates at tan th = 0.9 mu_r (%g m/s^2)", laws[k], rest.acc);
         if (k == 0) {
-            /* Clamped model A holds the sphere only up to a creep: the cap I |w| / dt is
+            /* Clamped model A holds the sphere only up to a creep: the cap I |w| / (z dt)
+             * (z = 2, the bound for a sphere near one wall: no neighbours, two per wall) is
              * taken at the half-step spin of velocity Verlet, so under a steady holding
-             * torque T = arm m g sin th the spin settles at w = -dt T / I instead of 0, a
-             * constant rolling speed proportional to dt (7e-4 m/s here, 0.03 R over the
+             * torque T = arm m g sin th the spin settles at w = -z dt T / I instead of 0, a
+             * constant rolling speed proportional to dt (1.5e-3 m/s here, 0.06 R over the
              * window). Asserted to 2% so the artefact stays documented, not hidden. */
-            double th = atan(0.9 * mu_r), m_over_i = 1.0 / (0.4 * R * R);
-            double w_creep = -rest.dt * rest.arm * G * sin(th) * m_over_i;
+            double th = atan(0.9 * mu_r), m_over_i = 1.0 / (0.4 * R * R), z = 2;
+            double w_creep = -z * rest.dt * rest.arm * G * sin(th) * m_over_i;
             t_close_rel("model A creep spin at tan th = 0.9 mu_r (rad/s)", rest.w, w_creep,
                         0.02);
         } else if (!(fabs(rest.disp) < 1e-3 * R)) {
@@ -268,6 +269,180 @@ static void model_a_at_rest(void **state)
                  fr);
 }
 
+/* ---- model A's clamp in a dense patch ------------------------------------------------- */
+
+/* A central sphere touching k others (2D: a row (2), a square (4), a hexagon (6); 3D: the
+ * 12 of a face-centred cubic shell), all overlapping by 1e-3 of their radius, no gravity, no
+ * friction: the only torques are model A's. Every sphere starts with a spin; the clamped
+ * torques alone must never add rotational energy (sum I w^2), whatever k is (the proof is
+ * at the head of plugins/rolling/a.c), and they stop the relative rolling. The clamp that capped each
+ * contact at ieff |w| / dt gave the centre k/2 of its own spin per step: it overshot for
+ * k > 2 and grew for k > 4. */
+static double spin_energy(const gr_sim *sim)
+{
+    const double *m = gr_sim_field(sim, GR_FIELD_MASS, 0), *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
+    int d3 = gr_sim_dim(sim) == 3;
+    double e = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++)
+        for (int a = d3 ? 0 : 2; a < 3; a++) {
+            double w = gr_sim_field(sim, GR_FIELD_OMEGA, a)[i];
+            e += 0.4 * m[i] * r[i] * r[i] * w * w;
+        }
+    return e;
+}
+
+/* The largest relative rolling left between touching spheres: w_i - w_j less its part
+ * along the contact normal (the twist, which model A does not resist). */
+static double relative_roll(const gr_sim *sim)
+{
+    const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
+    int dim = gr_sim_dim(sim);
+    double worst = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++)
+        for (size_t j = i + 1; j < gr_sim_count(sim); j++) {
+            double n[3] = {0}, w[3] = {0}, d2 = 0;
+            for (int a = 0; a < dim; a++) {
+                n[a] = gr_sim_field(sim, GR_FIELD_POSITION, a)[i] -
+                       gr_sim_field(sim, GR_FIELD_POSITION, a)[j];
+                d2 += n[a] * n[a];
+            }
+            if (d2 >= (r[i] + r[j]) * (r[i] + r[j]))
+                continue;
+            double wn = 0;
+            for (int a = dim == 3 ? 0 : 2; a < 3; a++) {
+                w[a] = gr_sim_field(sim, GR_FIELD_OMEGA, a)[i] -
+                       gr_sim_field(sim, GR_FIELD_OMEGA, a)[j];
+                wn += w[a] * n[a] / sqrt(d2);
+            }
+            double roll2 = 0;
+            for (int a = 0; a < 3; a++) {
+                double c = w[a] - wn * n[a] / sqrt(d2);
+                roll2 += c * c;
+            }
+            worst = fmax(worst, sqrt(roll2));
+        }
+    return worst;
+}
+
+static void patch_spin(int k)
+{
+    int dim = k == 12 ? 3 : 2;
+    double pts[13][3] = {{0}};
+    int n = 1;
+    const double dist = 2 * R * (1 - 1e-3);
+    if (k == 12) {   /* the cuboctahedron: (+-1, +-1, 0) and its permutations, / sqrt 2 */
+        for (int a = 0; a < 3; a++)
+            for (int s1 = -1; s1 <= 1; s1 += 2)
+                for (int s2 = -1; s2 <= 1; s2 += 2) {
+                    pts[n][a] = s1 * dist / sqrt(2.0);
+                    pts[n][(a + 1) % 3] = s2 * dist / sqrt(2.0);
+                    n++;
+                }
+    } else {
+        for (int q = 0; q < k; q++, n++) {
+            pts[n][0] = dist * cos(2 * M_PI * q / k);
+            pts[n][1] = dist * sin(2 * M_PI * q / k);
+        }
+    }
+    char x[2048] = "", r[512] = "", w[1024] = "", buf[160];
+    for (int q = 0; q < n; q++) {
+        for (int a = 0; a < dim; a++) {
+            snprintf(buf, sizeof buf, "%s%.17e", q || a ? ", " : "", pts[q][a]);
+            strcat(x, buf);
+        }
+        snprintf(buf, sizeof buf, "%s%.17e", q ? ", " : "", R);
+        strcat(r, buf);
+        /* spins up to 1e-4 rad/s, varied signs: small enough that the cap binds (the raw
+         * torque would stop 6e-4 rad/s in one step), where the old clamp amplified */
+        for (int a = 0; a < (dim == 3 ? 3 : 1); a++) {
+            snprintf(buf, sizeof buf, "%s%.3e", q || a ? ", " : "",
+                     ((q * 7 + a * 3) % 5 - 2) * 0.5e-4);
+            strcat(w, buf);
+        }
+    }
+    char *text = malloc(8192);
+    assert_non_null(text);
+    snprintf(text, 8192,
+             "dimension = %d;\nmaterials = ( { name = \"m\"; density = 2500.0; E = 1.0e7; "
+             "nu = 0.25; } );\ncontact = { normal = { law = \"hertz\"; };\n"
+             "  rolling = { law = \"a\"; mu_r = 0.3; clamp = true; }; };\n"
+             "particles = ( { generator = \"points\"; x = [%s]; r = [%s]; w = [%s]; } );\n"
+             "time = { step = 2.0e-6; duration = 1.0; };\n", dim, x, r, w);
+    t_sim t;
+    t_sim_open(&t, text, NULL, 0);
+    free(text);
+    double e0 = spin_energy(t.sim), prev = e0, worst = 0;
+    gr_diag d = {0};
+    int steps = dim == 3 ? 6000 : 2000;   /* the 3D centre shares its cap among 12+ */
+    for (int q = 0; q < steps; q++) {
+        if (gr_sim_step(t.sim, 1, &d))
+            fail_msg("%s", d.msg);
+        double e = spin_energy(t.sim);
+        worst = fmax(worst, (e - prev) / e0);
+        prev = e;
+    }
+    print_message("model A clamp, %d neighbours (%dD): spin energy %.3g -> %.3g J in %d steps, "
+                  "largest rise %.3g of the start\n", k, dim, e0, prev, steps, worst);
+    /* round-off only: the energy is a sum of 13 terms each known to ~1e-16 of itself */
+    if (!(worst <= 1e-12))
+        fail_msg("%d neighbours: the clamped torques added rotational energy (%.3g of the "
+                 "start in one step)", k, worst);
+    /* They stop the relative rolling of every touching pair (a twist about the normal, in
+     * 3D, is no rolling and stays): to 1e-6 of the spins' scale, 1e-4 rad/s. */
+    double roll = relative_roll(t.sim);
+    print_message("  largest relative rolling between touching spheres at the end %.3g rad/s\n",
+                  roll);
+    if (!(roll < 1e-6 * 1e-4))
+        fail_msg("%d neighbours: relative rolling %.3g rad/s left after %d steps", k, roll,
+                 steps);
+    t_sim_close(&t);
+}
+
+static void model_a_dense_patch(void **state)
+{
+    (void)state;
+    const int ks[] = {2, 4, 6, 12};
+    for (int q = 0; q < 4; q++)
+        patch_spin(ks[q]);
+}
+
+/* ---- model C's stiffness ---------------------------------------------------------------- */
+
+/* k_r = 2.25 k_n mu_r^2 r*^2 with k_n the secant normal stiffness F_n / delta, as LIGGGHTS's
+ * epsd (its Hertz k_n = 4/3 E* sqrt(R* delta)): one contact of one step, damping off, so the
+ * torque is the spring's first increment -k_r w dt. The batch gives the tangent kn = dF/ddelta
+ * = 2 E* sqrt(R* delta) (Hertz, p = 1.5); the old code took it for k_n, 1.5 times stiffer.
+ * Tolerance 1e-12: one product of doubles. */
+static void model_c_stiffness(void **state)
+{
+    (void)state;
+    gr_diag d = {0};
+    gr_registry *reg;
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    const gr_plugin *c = gr_registry_find(reg, GR_KIND_ROLLING, "c", NULL);
+    assert_non_null(c);
+    gr_params ctx = {.dim = 2, .normal_exponent = 1.5};
+    gr_instance *in;
+    if (gr_plugin_instantiate(c, "mu_r = 0.3; damping = 0.0;", &ctx, &in, &d))
+        fail_msg("%s", d.msg);
+    const double Es = 5e6, rs = 0.005, delta = 1e-5, w = 0.2, dt = 1e-6;
+    double a = Es * sqrt(rs * delta);
+    double fn = 4.0 / 3.0 * a * delta, kn = 2.0 * a, ie = 1e-9, mz = 0, state3[4] = {0};
+    double nx = 1, ny = 0, wz = w;
+    int32_t i = 0, j = 1, z = 1;
+    double zero = 0;
+    gr_contact_batch b = {.n = 1, .dim = 2, .dt = dt, .i = &i, .j = &j, .nrm = {&nx, &ny, NULL},
+                          .delta = &delta, .vn = &zero, .wr = {NULL, NULL, &wz}, .reff = &rs,
+                          .meff = &zero, .ieff = &ie, .state = state3,
+                          .state_stride = sizeof state3, .fn = &fn, .kn = &kn,
+                          .mr = {NULL, NULL, &mz}, .zi = &z, .zj = &z};
+    assert_int_equal(c->compute(gr_instance_self(in), &b, &d), GR_OK);
+    double ks = 4.0 / 3.0 * a, kr = 2.25 * ks * 0.3 * 0.3 * rs * rs;
+    t_close_rel("model C spring torque after one step (N m)", mz, -kr * w * dt, 1e-12);
+    gr_instance_destroy(in);
+    gr_registry_close(reg);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -275,6 +450,8 @@ int main(void)
         cmocka_unit_test(floor_no_rolling_law_keeps_speed),
         cmocka_unit_test(incline_rest_and_roll),
         cmocka_unit_test(model_a_at_rest),
+        cmocka_unit_test(model_a_dense_patch),
+        cmocka_unit_test(model_c_stiffness),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

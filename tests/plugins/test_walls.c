@@ -197,8 +197,9 @@ static void stress_csv_matches_hand_computation(void **state)
  * Which way the wall friction of a column at rest points depends on its last motion: after
  * a rebound it points down and the floor carries more than the weight (three seeds of a
  * static-wall version gave 0.83, 1.09 and 1.06 of it). Janssen's state is the material
- * settling relative to the walls, so the side walls creep upwards at 10 um/s (kinetic
- * energy ~1e-14 J per grain, below the rest threshold): with mu = 0 that changes nothing. */
+ * settling relative to the walls, so the side walls creep upwards at 0.1 mm/s (the grains
+ * stay at rest, below the kinetic energy threshold; 10 um/s had not turned the friction of
+ * a column that last rebounded within 2 s): with mu = 0 that changes nothing. */
 static const char *pile_fmt =
     "dimension = 2;\n"
     "gravity = [0.0, -9.81];\n"
@@ -207,12 +208,12 @@ static const char *pile_fmt =
     "            tangential = { law = \"coulomb\"; mu = 0.5; }; };\n"
     "walls = (\n"
     "  { name = \"AB\"; law = \"belt\"; point = [0.0, 0.0]; normal = [1.0, 0.0];\n"
-    "    direction = [0.0, 1.0]; speed = 1.0e-5;\n"
+    "    direction = [0.0, 1.0]; speed = 1.0e-4;\n"
     "    contact = { tangential = { law = \"coulomb\"; mu = %g; }; }; },\n"
     "  { name = \"BC\"; law = \"wall\"; point = [0.0, 0.0]; normal = [0.0, 1.0];\n"
     "    measure_length = 0.05; },\n"
     "  { name = \"CD\"; law = \"belt\"; point = [0.05, 0.0]; normal = [-1.0, 0.0];\n"
-    "    direction = [0.0, 1.0]; speed = 1.0e-5;\n"
+    "    direction = [0.0, 1.0]; speed = 1.0e-4;\n"
     "    contact = { tangential = { law = \"coulomb\"; mu = %g; }; }; }\n"
     ");\n"
     "particles = ( { generator = \"random\"; count = 300; min = [0.0, 0.0];\n"
@@ -228,6 +229,7 @@ typedef struct pile {
 /* settle until the kinetic energy per grain is far below what moves a grain by 1e-6 of the
  * weight's work over a radius (m g r ~ 1e-3 J): then accelerations, hence the force
  * imbalance, are negligible */
+
 static pile settle(double side_mu)
 {
     char text[4096];
@@ -561,6 +563,36 @@ static void rough_floor_drags_grain(void **state)
     assert_true(y > 0.0);
 }
 
+/* Statics of the pocket: the grain at rest between two discs of the rough floor loads it
+ * with its weight, so sigma_n = W / L (L the floor's measure length) and tau = 0. The two
+ * contacts push along the discs' normals, 30 deg off the vertical here; summing each one's
+ * normal force (what the floor measured before it projected on its mean surface) read
+ * W / cos 30 deg, 15.5 % high. Tolerance 1e-4: after 1 s of damped settling the grain's
+ * acceleration is below 1e-4 g. */
+static void rough_floor_pocket_stress(void **state)
+{
+    (void)state;
+    char text[4096];
+    snprintf(text, sizeof text, rough_fmt, 0.0);
+    char *at = strstr(text, "velocity = [0.000, 0.0]; }");
+    assert_non_null(at);
+    memcpy(at, "measure_length = 0.05; }  ", 26);
+    t_sim t;
+    t_sim_open(&t, text, NULL, 0);
+    gr_diag d = {0};
+    if (gr_sim_step(t.sim, (long)(1.0 / gr_sim_dt(t.sim)), &d))
+        fail_msg("rough floor: %s", d.msg);
+    gr_wall_stats st;
+    assert_int_equal(gr_sim_wall_stats(t.sim, 0, &st), GR_OK);
+    double W = gr_sim_field(t.sim, GR_FIELD_MASS, 0)[0] * 9.81;
+    print_message("pocket: %d contacts, sigma_n %.6g N/m, tau %.3g N/m, W / L %.6g N/m\n",
+                  st.contacts, st.sigma_n, st.tau, W / 0.05);
+    assert_int_equal(st.contacts, 2);
+    t_close_rel("sigma_n of the rough floor in the pocket (N/m)", st.sigma_n, W / 0.05, 1e-4);
+    assert_true(fabs(st.tau) < 1e-6 * W / 0.05);
+    t_sim_close(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -574,6 +606,7 @@ int main(void)
         cmocka_unit_test(boundary_group_checked),
         cmocka_unit_test(rough_floor_holds_grain),
         cmocka_unit_test(rough_floor_drags_grain),
+        cmocka_unit_test(rough_floor_pocket_stress),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

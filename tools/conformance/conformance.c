@@ -280,7 +280,7 @@ typedef struct contact_in {
 
 typedef struct batch {
     gr_contact_batch b;
-    int32_t i[CAP], j[CAP], mi[CAP], mj[CAP];
+    int32_t i[CAP], j[CAP], mi[CAP], mj[CAP], zi[CAP], zj[CAP];
     double nrm[3][CAP], delta[CAP], vn[CAP], vt[3][CAP], wr[3][CAP];
     double reff[CAP], meff[CAP], ieff[CAP];
     double fn[CAP], kn[CAP], ft[3][CAP], mr[3][CAP];
@@ -300,7 +300,7 @@ static double estar_of(int a, int b)
     return 1.0 / (ca + cb);
 }
 
-static void bind(batch *bt, int dim, size_t n, size_t stride)
+static void bind(batch *bt, int dim, size_t n, size_t stride, uint32_t needs)
 {
     gr_contact_batch *b = &bt->b;
     memset(b, 0, sizeof *b);
@@ -320,6 +320,9 @@ static void bind(batch *bt, int dim, size_t n, size_t stride)
     b->kn = bt->kn;
     b->state = bt->state;
     b->state_stride = stride;
+    /* contact bounds only where declared (ints cannot carry NaN: undeclared, NULL) */
+    b->zi = needs & GR_NEED_CONTACTS ? bt->zi : NULL;
+    b->zj = needs & GR_NEED_CONTACTS ? bt->zj : NULL;
     for (int a = 0; a < 3; a++) {
         int ang = dim == 3 || a == 2;   /* 2D: only spin about z */
         b->nrm[a] = a < dim ? bt->nrm[a] : NULL;
@@ -350,6 +353,8 @@ static void put_contact(batch *bt, size_t k, const contact_in *c, int dim, uint3
 {
     bt->i[k] = (int32_t)(2 * k);
     bt->j[k] = c->wall ? -1 : (int32_t)(2 * k + 1);
+    bt->zi[k] = 1 + (int32_t)(k % 12);   /* a dozen coordinations, as a packing has */
+    bt->zj[k] = c->wall ? 1 : 1 + (int32_t)((k + 5) % 12);
     bt->mi[k] = needs & GR_NEED_MATERIAL ? c->mi : 0;
     bt->mj[k] = needs & GR_NEED_MATERIAL ? (c->wall ? c->mi : c->mj) : 0;
     double mi = mass_of(c->ri, c->mi), ii = 0.4 * mi * c->ri * c->ri;
@@ -457,7 +462,7 @@ typedef struct law {
 
 static int run_steps(const law *lw, batch *bt, size_t n, int steps, gr_diag *d)
 {
-    bind(bt, lw->dim, n, lw->stride);
+    bind(bt, lw->dim, n, lw->stride, lw->p->needs);
     if (bt->state)
         memset(bt->state, 0, CAP * lw->stride);   /* every contact starts fresh */
     for (int s = 0; s < steps; s++) {
