@@ -223,6 +223,24 @@ GR_API double gr_run_stage_start(const gr_run *run);     /* simulated time the s
 
 /* mean of x[a..b) (NaN when empty) */
 GR_API double gr_observe_mean(const double *x, int a, int b);
+
+/* A mean and the half-width of its 95 % confidence interval (Student's t over n values);
+ * half is NaN with fewer than two values. For a slope (gr_observe_trend): per unit of t. */
+typedef struct gr_interval {
+    double mean, half;
+    int n;
+} gr_interval;
+/* integrated autocorrelation time of x[0..n) in samples (1: uncorrelated) */
+GR_API double gr_observe_correlation_time(const double *x, int n);
+/* how many batches of at least min_len samples a window of n holds, 4 to 20; 0: too short */
+GR_API int gr_observe_batch_count(int n, double min_len);
+/* the means of nbatch consecutive batches of x[0..n) into means; returns nbatch (0: too
+ * few samples) */
+GR_API int gr_observe_batch_means(const double *x, int n, int nbatch, double *means);
+/* mean and 95 % interval of n (independent) values, e.g. batch means or replicate runs */
+GR_API gr_interval gr_observe_interval(const double *v, int n);
+/* least-squares slope of x against t and its 95 % interval (t with n - 2 dof) */
+GR_API gr_interval gr_observe_trend(const double *t, const double *x, int n);
 /* translational kinetic energy (no spin) */
 GR_API double gr_observe_translational_ke(const gr_sim *sim);
 /* the mean particle's m g d, the scale of a settle threshold (J) */
@@ -236,8 +254,9 @@ GR_API double gr_observe_repose_angle(const gr_sim *sim, int up);
 /* A velocity field on a regular grid of a 2D box, sampled at instants and analysed over a
  * window of them: the mean field, its stream function (u = dpsi/dy, integrated from the
  * box's floor), circulation, the vortex centre (stream-function extremum), and the mean
- * strain rate inside and outside a core (the closed streamline at core_level of the
- * extremum). */
+ * strain rate inside a core (the closed streamline at core_level of the extremum) and
+ * outside it, leaving out the cells within `edge` cells of the box's sides and floor (the
+ * shear layers along driving walls). */
 typedef struct gr_flow_field gr_flow_field;
 typedef struct gr_vortex {
     int valid;
@@ -249,7 +268,11 @@ GR_API int gr_flow_field_new(const double box[4], double cell, gr_flow_field **o
                              gr_diag *d);
 GR_API int gr_flow_field_sample(gr_flow_field *ff, const gr_sim *sim, gr_diag *d);
 GR_API int gr_flow_field_samples(const gr_flow_field *ff);
-GR_API gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, double core_level);
+/* over samples [from, to) */
+GR_API gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, int to,
+                                      double core_level, int edge);
+/* the grid: cells across and up, and the cell size along x (m) */
+GR_API void gr_flow_field_grid(const gr_flow_field *ff, int *gx, int *gy, double *hx);
 GR_API void gr_flow_field_free(gr_flow_field *ff);
 
 #ifdef __cplusplus

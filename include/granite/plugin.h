@@ -107,7 +107,10 @@ typedef struct gr_param_spec {
     gr_param_type type;
     const char *unit;       /* "Pa", "1", "m/s" ... ; "1" for dimensionless */
     double def;             /* default for DOUBLE/INT/BOOL */
-    const char *def_str;    /* default for STRING; NULL means required for STRING/VECTOR */
+    /* default for STRING. For a number (ABI 1.2), what its default means when the default
+     * stands for a value from elsewhere ("the materials' E"): `granite check` and reports
+     * print it instead of the number. */
+    const char *def_str;
     double min, max;        /* -GR_UNBOUNDED / GR_UNBOUNDED: no bound on that side */
     const char *doc;
     /* GR_PARAM_* bits (1.2). The name is 1.0's, when the word only said "required": kept,

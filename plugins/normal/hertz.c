@@ -13,9 +13,9 @@
 enum { P_E, P_NU };
 
 static const gr_param_spec spec[] = {
-    {"E", GR_PARAM_DOUBLE, "Pa", 0.0, NULL, 0.0, GR_UNBOUNDED,
+    {"E", GR_PARAM_DOUBLE, "Pa", 0.0, "the materials' E", 0.0, GR_UNBOUNDED,
      "Young's modulus for every material (overrides the material table; for A/B runs)", 0},
-    {"nu", GR_PARAM_DOUBLE, "1", 0.0, NULL, -1.0, 0.5,
+    {"nu", GR_PARAM_DOUBLE, "1", 0.0, "the materials' nu", -1.0, 0.5,
      "Poisson's ratio for every material (overrides the material table)",
      GR_PARAM_MIN_EXCLUSIVE},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}

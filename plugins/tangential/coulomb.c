@@ -42,13 +42,13 @@ enum { P_MU, P_KT, P_GAMMA_T, P_E, P_NU };
 static const gr_param_spec spec[] = {
     {"mu", GR_PARAM_DOUBLE, "1", 0.5, NULL, 0.0, GR_UNBOUNDED, "sliding friction coefficient",
      0},
-    {"kt", GR_PARAM_DOUBLE, "N/m", 0.0, NULL, 0.0, GR_UNBOUNDED,
+    {"kt", GR_PARAM_DOUBLE, "N/m", 0.0, "Mindlin 8 G* sqrt(R* delta)", 0.0, GR_UNBOUNDED,
      "tangential spring stiffness; 0 = Mindlin 8 G* sqrt(R* delta) from the materials", 0},
     {"gamma_t", GR_PARAM_DOUBLE, "N s/m", 0.0, NULL, 0.0, GR_UNBOUNDED, "tangential dashpot",
      0},
-    {"E", GR_PARAM_DOUBLE, "Pa", 0.0, NULL, 0.0, GR_UNBOUNDED,
+    {"E", GR_PARAM_DOUBLE, "Pa", 0.0, "the materials' E", 0.0, GR_UNBOUNDED,
      "Young's modulus for every material in Mindlin's G* (only with kt = 0)", 0},
-    {"nu", GR_PARAM_DOUBLE, "1", 0.0, NULL, -1.0, 0.5,
+    {"nu", GR_PARAM_DOUBLE, "1", 0.0, "the materials' nu", -1.0, 0.5,
      "Poisson's ratio for every material in Mindlin's G* (only with kt = 0)",
      GR_PARAM_MIN_EXCLUSIVE},
     {NULL, 0, NULL, 0.0, NULL, 0.0, 0.0, NULL, 0}

@@ -152,14 +152,22 @@ void gr_slot_describe_values(const gr_slot *sl, FILE *f, const char *indent)
     for (int k = 0; k < sl->nvalues; k++) {
         const gr_param_spec *ps = &sl->desc->params[k];
         fprintf(f, "%s    %s = ", indent, ps->name);
-        if (ps->type == GR_PARAM_STRING)
-            fprintf(f, "\"%s\"", sl->values[k].str ? sl->values[k].str : "");
-        else if (ps->type == GR_PARAM_VECTOR)
-            fprintf(f, "[%d values]", sl->values[k].vec_len);
-        else if (ps->type == GR_PARAM_BOOL)
-            fprintf(f, "%s", sl->values[k].num ? "true" : "false");
-        else
-            fprintf(f, "%g", sl->values[k].num);
+        const gr_value *v = &sl->values[k];
+        if (ps->type == GR_PARAM_STRING) {
+            fprintf(f, "\"%s\"", v->str ? v->str : "");
+        } else if (ps->type == GR_PARAM_VECTOR) {
+            fprintf(f, "[");
+            for (int q = 0; q < v->vec_len; q++)
+                fprintf(f, "%s%g", q ? ", " : "", v->vec[q]);
+            fprintf(f, "]");
+        } else if (ps->type == GR_PARAM_BOOL) {
+            fprintf(f, "%s", v->num ? "true" : "false");
+        } else if (!v->given && ps->def_str) {   /* a default that stands for another value */
+            fprintf(f, "%s (default)\n", ps->def_str);
+            continue;
+        } else {
+            fprintf(f, "%g", v->num);
+        }
         fprintf(f, " %s%s\n", ps->unit ? ps->unit : "", sl->values[k].given ? "" : " (default)");
     }
 }

@@ -5,6 +5,7 @@
 #include <granite/granite.h>
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -40,6 +41,13 @@ void gr_flow_field_free(gr_flow_field *ff)
 }
 
 int gr_flow_field_samples(const gr_flow_field *ff) { return ff->nsamp; }
+
+void gr_flow_field_grid(const gr_flow_field *ff, int *gx, int *gy, double *hx)
+{
+    *gx = ff->gx;
+    *gy = ff->gy;
+    *hx = (ff->box[2] - ff->box[0]) / ff->gx;
+}
 
 static int grow(gr_flow_field *ff)
 {
@@ -91,14 +99,14 @@ int gr_flow_field_sample(gr_flow_field *ff, const gr_sim *sim, gr_diag *d)
     return GR_OK;
 }
 
-/* the mean over samples [from, nsamp), NaN in a cell empty in more than half of them */
-static void mean_field(const gr_flow_field *ff, int from, double *U, double *V)
+/* the mean over samples [from, to), NaN in a cell empty in more than half of them */
+static void mean_field(const gr_flow_field *ff, int from, int to, double *U, double *V)
 {
     size_t cells = (size_t)ff->gx * (size_t)ff->gy;
     for (size_t c = 0; c < cells; c++) {
         double su = 0, sv = 0;
         int n = 0;
-        for (int k = from; k < ff->nsamp; k++) {
+        for (int k = from; k < to; k++) {
             double u = ff->u[(size_t)k * cells + c], v = ff->v[(size_t)k * cells + c];
             if (!isnan(u)) {
                 su += u;
@@ -106,7 +114,7 @@ static void mean_field(const gr_flow_field *ff, int from, double *U, double *V)
                 n++;
             }
         }
-        int need = (ff->nsamp - from + 1) / 2;
+        int need = (to - from + 1) / 2;
         U[c] = n >= need && n > 0 ? su / n : NAN;
         V[c] = n >= need && n > 0 ? sv / n : NAN;
     }
@@ -136,37 +144,42 @@ static void stream_function(const gr_flow_field *ff, const double *U, double hy,
     }
 }
 
-/* the core: cells inside the closed streamline at `level` of the extremum */
+/* the core: cells inside the closed streamline at `level` of the extremum; outside: the
+ * others at least `edge` cells from the box's sides and floor (the walls' shear layers) */
 static void core_strain(const gr_flow_field *ff, const double *psi, const double *D,
-                        double level, gr_vortex *vx)
+                        double level, int edge, gr_vortex *vx)
 {
-    size_t cells = (size_t)ff->gx * (size_t)ff->gy;
     double sin_ = 0, sout = 0;
     int nin = 0, nout = 0;
-    for (size_t c = 0; c < cells; c++) {
-        if (isnan(D[c]) || isnan(psi[c]))
-            continue;
-        if (fabs(psi[c]) >= level * fabs(vx->psi_max) && psi[c] * vx->psi_max > 0) {
-            sin_ += D[c];
-            nin++;
-        } else {
-            sout += D[c];
-            nout++;
+    for (int j = 0; j < ff->gy; j++)
+        for (int i = 0; i < ff->gx; i++) {
+            size_t c = (size_t)j * ff->gx + i;
+            if (isnan(D[c]) || isnan(psi[c]))
+                continue;
+            bool inside = fabs(psi[c]) >= level * fabs(vx->psi_max) && psi[c] * vx->psi_max > 0;
+            if (inside) {
+                sin_ += D[c];
+                nin++;
+            } else if (i >= edge && i < ff->gx - edge && j >= edge) {
+                sout += D[c];
+                nout++;
+            }
         }
-    }
     vx->d_in = nin ? sin_ / nin : NAN;
     vx->d_out = nout ? sout / nout : NAN;
 }
 
-gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, double core_level)
+gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, int to, double core_level,
+                               int edge)
 {
     gr_vortex vx = {0};
     size_t cells = (size_t)ff->gx * (size_t)ff->gy;
     double *U = malloc(cells * sizeof *U), *V = malloc(cells * sizeof *V);
     double *psi = malloc(cells * sizeof *psi), *D = malloc(cells * sizeof *D);
-    if (!U || !V || !psi || !D || from >= ff->nsamp)
+    to = to > ff->nsamp ? ff->nsamp : to;
+    if (!U || !V || !psi || !D || from < 0 || from >= to)
         goto done;
-    mean_field(ff, from, U, V);
+    mean_field(ff, from, to, U, V);
     double hx = (ff->box[2] - ff->box[0]) / ff->gx, hy = (ff->box[3] - ff->box[1]) / ff->gy;
     stream_function(ff, U, hy, psi);
     for (int j = 0; j < ff->gy; j++)
@@ -184,7 +197,7 @@ gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, double core_le
                 vx.valid = 1;
             }
         }
-    core_strain(ff, psi, D, core_level, &vx);
+    core_strain(ff, psi, D, core_level, edge, &vx);
     vx.sense = vx.circulation > 0 ? 1 : -1;
 done:
     free(U);

@@ -454,6 +454,7 @@ int gr_run_build(gr_run *run, gr_diag *d)
         rc = read_boundary(run->sc, &sp.tune, d);
     run->dim = sp.def.dim;
     run->nmats = sp.def.nmats;
+    memcpy(run->mats, sp.def.mats, sizeof run->mats);
     gr_material mats[GR_MAX_MATERIALS];
     memcpy(mats, sp.def.mats, sizeof mats);
     if (rc) {

@@ -109,6 +109,9 @@ void gr_run_describe(const gr_run *run, FILE *f)
     fprintf(f, "scenario   %s\n", run->sc->path);
     fprintf(f, "dimension  %d\nparticles  %zu\nmaterials  %d\n", run->dim, gr_sim_count(sim),
             run->nmats);
+    for (int k = 0; k < run->nmats; k++)
+        fprintf(f, "  %-12s density %g kg/m^3, E %g Pa, nu %g\n", run->mats[k].name,
+                run->mats[k].density, run->mats[k].young, run->mats[k].poisson);
     fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
             run->dt / run->rayleigh, run->rayleigh,
             run->integrator ? "symplectic Euler" : "velocity Verlet");

@@ -69,6 +69,7 @@ struct gr_run {
     FILE *log;
     gr_sim *sim;
     int dim, nmats, integrator;
+    gr_material mats[GR_MAX_MATERIALS];   /* the scene's, for describing it */
     double rayleigh, dt;
     const config_setting_t **wall_group;   /* each wall's group, for stage overrides */
     int nwalls;

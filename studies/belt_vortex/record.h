@@ -12,7 +12,7 @@ typedef struct bv_record {
     int32_t *track_id;
     double *txy;          /* [sample][track][2] */
     double *t;            /* sample times from the stage's start */
-    double *sn[BV_MAXW], *tau[BV_MAXW], *fn[BV_MAXW], *fy[BV_MAXW];
+    double *sn[BV_MAXW], *tau[BV_MAXW], *fn[BV_MAXW], *fy[BV_MAXW], *tq[BV_MAXW];
     gr_flow_field *flow;
     int nsamp, cap;
     double box[4], t0, weight, rmax;

@@ -25,22 +25,6 @@ static const char *wall_label(const gr_sim *sim, int w)
     return st.name;
 }
 
-/* Steady from sample k on: every window (a tenth of the record) after k has a mean normal
- * stress within 15% of the mean of the record's second half, on every wall. */
-#define STEADY_TOL 0.15
-static int steady_index(int nwalls, const bv_record *r)
-{
-    int n = r->nsamp, win = n / 10 > 2 ? n / 10 : 2, first = 0;
-    for (int w = 0; w < nwalls && w < BV_MAXW; w++) {
-        double ref = gr_observe_mean(r->sn[w], n / 2, n);
-        int k = n - win;
-        while (k >= 0 && fabs(gr_observe_mean(r->sn[w], k, k + win) - ref) <= STEADY_TOL * fabs(ref))
-            k--;
-        first = k + 1 > first ? k + 1 : first;
-    }
-    return first < n ? first : n - 1;
-}
-
 static int write_tracks(gr_run *run, const bv_record *r, gr_diag *d)
 {
     char path[4200];
@@ -100,6 +84,84 @@ static int draw(gr_run *run, const bv_record *r, gr_diag *d)
     return rc;
 }
 
+/* ---- the checks, each a mean over the steady window with its 95 % interval ------------
+ *
+ * The steady window is the record's last three quarters (the paper's stresses settle within
+ * the first; the trend check below tests that they did). It is cut into batches at least
+ * twice the longest integrated autocorrelation time of the walls' normal stresses, so the
+ * batch means are close to independent; each quantity is evaluated per batch (a ratio from
+ * the batch's means) and its interval is Student's t over the batches. */
+
+#define WINDOW_FROM 0.25     /* of the record's duration */
+
+typedef struct window {
+    int from, n;             /* samples [from, from + n) */
+    int nb;                  /* batches (0: too short for intervals) */
+    double tau;              /* the longest correlation time, samples */
+    double len;              /* batch length, samples */
+} window;
+
+static window steady_window(const gr_sim *sim, const bv_record *r)
+{
+    window w = {0};
+    double t_end = r->t[r->nsamp - 1];
+    while (w.from < r->nsamp - 1 && r->t[w.from] < WINDOW_FROM * t_end)
+        w.from++;
+    w.n = r->nsamp - w.from;
+    w.tau = 1;
+    for (int k = 0; k < gr_sim_wall_count(sim) && k < BV_MAXW; k++) {
+        double tk = gr_observe_correlation_time(r->sn[k] + w.from, w.n);
+        w.tau = isfinite(tk) && tk > w.tau ? tk : w.tau;
+    }
+    w.nb = gr_observe_batch_count(w.n, 2 * w.tau);
+    w.len = w.nb ? (double)w.n / w.nb : 0;
+    return w;
+}
+
+/* batch b's samples [lo, hi) of the window */
+static void batch_range(const window *w, int b, int *lo, int *hi)
+{
+    *lo = w->from + (int)((long)w->n * b / w->nb);
+    *hi = w->from + (int)((long)w->n * (b + 1) / w->nb);
+}
+
+/* the window's mean of series x and its interval over the batch means */
+static gr_interval series_interval(const window *w, const double *x)
+{
+    double bm[20];
+    if (!w->nb)
+        return (gr_interval){.mean = gr_observe_mean(x, w->from, w->from + w->n), .half = NAN};
+    gr_observe_batch_means(x + w->from, w->n, w->nb, bm);
+    return gr_observe_interval(bm, w->nb);
+}
+
+/* per batch: num / den of the two series' batch means, scaled */
+static gr_interval ratio_interval(const window *w, const double *num, const double *den,
+                                  double scale)
+{
+    double v[20];
+    if (!w->nb)
+        return (gr_interval){.mean = scale * gr_observe_mean(num, w->from, w->from + w->n) /
+                                     gr_observe_mean(den, w->from, w->from + w->n), .half = NAN};
+    for (int b = 0; b < w->nb; b++) {
+        int lo, hi;
+        batch_range(w, b, &lo, &hi);
+        v[b] = scale * gr_observe_mean(num, lo, hi) / gr_observe_mean(den, lo, hi);
+    }
+    return gr_observe_interval(v, w->nb);
+}
+
+static void fmt_iv(char *buf, size_t n, const char *fmt, gr_interval iv)
+{
+    char m[32], h[32];
+    snprintf(m, sizeof m, fmt, iv.mean);
+    snprintf(h, sizeof h, fmt, iv.half);
+    if (isfinite(iv.half))
+        snprintf(buf, n, "%s +- %s", m, h);
+    else
+        snprintf(buf, n, "%s (no interval)", m);
+}
+
 static void check_row(FILE *f, const char *check, const char *criterion, const char *value,
                       int verdict)
 {
@@ -107,51 +169,163 @@ static void check_row(FILE *f, const char *check, const char *criterion, const c
             verdict > 0 ? "pass" : verdict == 0 ? "FAIL" : "info");
 }
 
-static void write_checks(FILE *f, const gr_sim *sim, const bv_record *r, int ks)
+/* Steadiness that is not judged against its own mean: the least-squares trend of each
+ * wall's sigma_n over the window's batch means, as a drift over the whole window. Fails
+ * where a drift of more than 10 % of the mean is found on some wall. */
+static void check_steady(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
 {
-    char v[300];
-    double dur = r->t[r->nsamp - 1], ts = r->t[ks];
-    fprintf(f, "| check | criterion | measured | result |\n|---|---|---|---|\n");
-    snprintf(v, sizeof v, "steady from t = %.3f s (%.0f%% of %.3f s)", ts, 100 * ts / dur, dur);
-    check_row(f, "wall stresses settle", "every window of a tenth of the record after t_s "
-              "has a mean sigma_n within 15% of the second-half mean, on every wall; "
-              "t_s <= half the record", v, ts <= 0.5 * dur);
-    int ab = wall_index(sim, "AB"), cd = wall_index(sim, "CD"), bc = wall_index(sim, "BC");
-    if (ab >= 0 && cd >= 0) {
-        double a = gr_observe_mean(r->sn[ab], ks, r->nsamp), c = gr_observe_mean(r->sn[cd], ks, r->nsamp);
-        snprintf(v, sizeof v, "%.3f (CD %.4g N/m, AB %.4g N/m)", c / a, c, a);
-        check_row(f, "sigma_n(CD) / sigma_n(AB)", "in [1.5, 2.0] (paper, finding 4)", v,
-                  c / a >= 1.5 && c / a <= 2.0);
+    char v[600] = "", one[200];
+    int ok = w->nb > 0;
+    double T = r->t[r->nsamp - 1] - r->t[w->from];
+    for (int k = 0; k < gr_sim_wall_count(sim) && k < BV_MAXW && w->nb; k++) {
+        double bm[20], bt[20];
+        gr_observe_batch_means(r->sn[k] + w->from, w->n, w->nb, bm);
+        gr_observe_batch_means(r->t + w->from, w->n, w->nb, bt);
+        gr_interval slope = gr_observe_trend(bt, bm, w->nb);
+        double mean = gr_observe_mean(bm, 0, w->nb), drift = slope.mean * T / mean;
+        ok &= fabs(drift) <= 0.10;
+        snprintf(one, sizeof one, "%s%s %+.1f +- %.1f %%", k ? "; " : "", wall_label(sim, k),
+                 100 * drift, 100 * fabs(slope.half * T / mean));
+        strncat(v, one, sizeof v - strlen(v) - 1);
     }
-    if (bc >= 0) {
-        double fy = 0;
-        for (int w = 0; w < gr_sim_wall_count(sim) && w < BV_MAXW; w++)
-            fy += -gr_observe_mean(r->fy[w], ks, r->nsamp);
-        double fnb = gr_observe_mean(r->fn[bc], ks, r->nsamp);
-        snprintf(v, sizeof v, "floor %.4g N / weight %.4g N = %.3f; all walls carry %.3f of "
-                 "the weight", fnb, r->weight, fnb / r->weight, fy / r->weight);
-        check_row(f, "floor normal force vs weight", "printed: the belts' friction on AB "
-                  "(moving down) adds load, on CD (moving up) lifts it", v, -1);
+    check_row(f, "wall stresses steady", "the trend of each wall's sigma_n over the window "
+              "drifts by at most 10 % of its mean (drift over the window, 95 % interval)",
+              w->nb ? v : "window too short for batches", w->nb ? ok : -1);
+}
+
+static void check_ratio(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+{
+    int ab = wall_index(sim, "AB"), cd = wall_index(sim, "CD");
+    if (ab < 0 || cd < 0)
+        return;
+    char v[400], iv[100], a[100], c[100];
+    gr_interval q = ratio_interval(w, r->sn[cd], r->sn[ab], 1.0);
+    fmt_iv(iv, sizeof iv, "%.3f", q);
+    fmt_iv(c, sizeof c, "%.4g", series_interval(w, r->sn[cd]));
+    fmt_iv(a, sizeof a, "%.4g", series_interval(w, r->sn[ab]));
+    snprintf(v, sizeof v, "%s (CD %s N/m, AB %s N/m)", iv, c, a);
+    check_row(f, "sigma_n(CD) / sigma_n(AB)", "mean in [1.5, 2.0] (paper, finding 4)", v,
+              q.mean >= 1.5 && q.mean <= 2.0);
+}
+
+static void check_floor(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+{
+    int bc = wall_index(sim, "BC");
+    if (bc < 0)
+        return;
+    double *ones = malloc((size_t)r->nsamp * sizeof *ones);
+    if (!ones)
+        return;
+    for (int k = 0; k < r->nsamp; k++)
+        ones[k] = r->weight;
+    char v[300], iv[100];
+    fmt_iv(iv, sizeof iv, "%.3f", ratio_interval(w, r->fn[bc], ones, 1.0));
+    snprintf(v, sizeof v, "floor normal force / weight %s (weight %.4g N)", iv, r->weight);
+    free(ones);
+    check_row(f, "floor share of the weight", "printed: the belts' friction on AB (moving "
+              "down) adds load, on CD (moving up) lifts it", v, -1);
+}
+
+/* The flow per batch: the vortex centre must sit in the interior (farther than 15 % of the
+ * box's width from its sides and floor: a flow of mere shear layers along the belts has its
+ * stream-function extremum at a wall), and the core must deform less than the material
+ * around it outside the belts' shear layers (cells within EDGE of the sides and floor left
+ * out). Either could fail; the circulation's sense is printed, not judged, since the belts
+ * impose it. */
+#define CORE_LEVEL 0.6
+#define EDGE_CELLS 2
+static void check_flow(FILE *f, const bv_record *r, const window *w)
+{
+    int nb = w->nb ? w->nb : 1;
+    double cx[20], cy[20], ratio[20], circ[20];
+    int valid = 1;
+    for (int b = 0; b < nb; b++) {
+        int lo = w->from, hi = w->from + w->n;
+        if (w->nb)
+            batch_range(w, b, &lo, &hi);
+        gr_vortex vx = gr_flow_field_vortex(r->flow, lo, hi, CORE_LEVEL, EDGE_CELLS);
+        valid &= vx.valid;
+        cx[b] = vx.cx;
+        cy[b] = vx.cy;
+        ratio[b] = vx.d_in / vx.d_out;
+        circ[b] = vx.circulation;
     }
-    gr_vortex vx = gr_flow_field_vortex(r->flow, ks, 0.6);
-    if (vx.valid) {
-        snprintf(v, sizeof v, "%s, centre (%.3f, %.3f) m, circulation %.3g m^2/s",
-                 vx.sense > 0 ? "counter-clockwise" : "clockwise", vx.cx, vx.cy,
-                 vx.circulation);
-        check_row(f, "vortex", "belts AB down, BC towards C, CD up drive a counter-clockwise "
-                  "vortex", v, vx.sense > 0);
-        snprintf(v, sizeof v, "mean strain rate %.3g 1/s inside, %.3g 1/s outside (ratio "
-                 "%.2f)", vx.d_in, vx.d_out, vx.d_in / vx.d_out);
-        check_row(f, "flow core deforms little", "core = inside the streamline at 60% of "
-                  "the stream-function extremum; inside/outside < 1", v,
-                  vx.d_in < vx.d_out);
+    if (!valid) {
+        check_row(f, "vortex in the interior", "a stream-function extremum", "no flow field "
+                  "(too few samples or particles)", 0);
+        return;
     }
-    if (ab >= 0 && cd >= 0) {
-        double t1 = gr_observe_mean(r->tau[ab], ks, r->nsamp), t2 = gr_observe_mean(r->tau[cd], ks, r->nsamp);
-        snprintf(v, sizeof v, "tau AB %.4g N/m, tau CD %.4g N/m", t1, t2);
-        check_row(f, "overturning moment", "the side-wall shear stresses act in opposite "
-                  "vertical senses (paper, finding 5)", v, -1);
+    double width = r->box[2] - r->box[0], margin = 0.15 * width;
+    gr_interval X = gr_observe_interval(cx, nb), Y = gr_observe_interval(cy, nb);
+    gr_interval C = gr_observe_interval(circ, nb), Q = gr_observe_interval(ratio, nb);
+    char v[400], xs[80], ys[80], cs[80], qs[80];
+    fmt_iv(xs, sizeof xs, "%.3f", X);
+    fmt_iv(ys, sizeof ys, "%.3f", Y);
+    fmt_iv(cs, sizeof cs, "%.3g", C);
+    snprintf(v, sizeof v, "centre x %s m, y %s m; circulation %s m^2/s (%s)", xs, ys, cs,
+             C.mean > 0 ? "counter-clockwise" : "clockwise");
+    int inside = X.mean > r->box[0] + margin && X.mean < r->box[2] - margin &&
+                 Y.mean > r->box[1] + margin;
+    check_row(f, "vortex in the interior", "the stream-function extremum farther than 15 % "
+              "of the box width from the side walls and the floor", v, inside);
+    fmt_iv(qs, sizeof qs, "%.2f", Q);
+    snprintf(v, sizeof v, isfinite(Q.mean) ? "strain rate inside / outside %s" :
+             "no cells outside the core beyond the shear layers: the box is too small for "
+             "this check%.0s", qs);
+    check_row(f, "flow core deforms little", "core = inside the streamline at 60 % of the "
+              "extremum; outside = the rest but the 2 cells along the sides and floor (the "
+              "belts' shear layers); mean ratio < 1", v, isfinite(Q.mean) ? Q.mean < 1 : -1);
+}
+
+/* Finding 5: the walls' loads add up to a moment on the container. The total z-moment of
+ * the forces on all walls about the scenario's moment point, per batch: it must differ
+ * from zero (its interval excludes 0). The side walls' shear forces alone are printed. */
+static void check_moment(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+{
+    int nw = gr_sim_wall_count(sim) < BV_MAXW ? gr_sim_wall_count(sim) : BV_MAXW;
+    double *m = calloc((size_t)r->nsamp + 1, sizeof *m);
+    if (!m || !nw) {
+        free(m);
+        return;
     }
+    for (int k = 0; k < r->nsamp; k++)
+        for (int q = 0; q < nw; q++)
+            m[k] += r->tq[q][k];
+    gr_interval M = series_interval(w, m);
+    free(m);
+    char v[400], ms[80], ta[80] = "-", tc[80] = "-";
+    fmt_iv(ms, sizeof ms, "%.4g", M);
+    int ab = wall_index(sim, "AB"), cd = wall_index(sim, "CD");
+    if (ab >= 0)
+        fmt_iv(ta, sizeof ta, "%.4g", series_interval(w, r->tau[ab]));
+    if (cd >= 0)
+        fmt_iv(tc, sizeof tc, "%.4g", series_interval(w, r->tau[cd]));
+    snprintf(v, sizeof v, "moment of all wall loads %s N m per m depth; tau AB %s, CD %s N/m",
+             ms, ta, tc);
+    check_row(f, "overturning moment", "the moment's interval excludes zero (paper, finding "
+              "5)", v, isfinite(M.half) ? fabs(M.mean) > M.half : -1);
+}
+
+static void write_checks(FILE *f, const gr_sim *sim, const bv_record *r)
+{
+    window w = steady_window(sim, r);
+    fprintf(f, "Window: t >= %.3f s of the stage (%d samples, the last %.0f %% of the "
+            "record). ", r->t[w.from], w.n, 100 * (1 - WINDOW_FROM));
+    if (w.nb)
+        fprintf(f, "Intervals: 95 %% from %d batch means of %.1f samples each; the longest "
+                "integrated correlation time of the walls' sigma_n is %.1f samples, so a batch "
+                "spans %.1f of them.\n\n", w.nb, w.len, w.tau, w.len / w.tau);
+    else
+        fprintf(f, "No intervals: the window holds fewer than 4 batches of twice the "
+                "correlation time (%.1f samples); a longer stage or denser output gives them."
+                "\n\n", w.tau);
+    fprintf(f, "| check | criterion | measured (mean +- 95 %% interval) | result |\n"
+            "|---|---|---|---|\n");
+    check_steady(f, sim, r, &w);
+    check_ratio(f, sim, r, &w);
+    check_floor(f, sim, r, &w);
+    check_flow(f, r, &w);
+    check_moment(f, sim, r, &w);
 }
 
 static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
@@ -169,9 +343,10 @@ static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
             r->weight);
     fprintf(f, "## Settings and plugin chain\n\n```\n");
     gr_run_describe(run, f);
-    fprintf(f, "```\n\n## Checks\n\n");
-    int ks = steady_index(gr_sim_wall_count(sim), r);
-    write_checks(f, sim, r, ks);
+    fprintf(f, "```\n\n## Checks\n\nOne run of a chaotic flow: the intervals are those of "
+            "its time averages, not of the flow's variation between packings (for that, "
+            "several seeds: `granite ab`).\n\n");
+    write_checks(f, sim, r);
     fprintf(f, "\n## Figures\n\n![stresses](fig5_stresses.png)\n\n"
             "![trajectories](fig4_trajectories.png)\n\n");
     for (int k = 0; k < r->snaps_done; k++)

@@ -35,6 +35,7 @@ static void record_free(bv_record *r)
         free(r->tau[w]);
         free(r->fn[w]);
         free(r->fy[w]);
+        free(r->tq[w]);
     }
     free(r);
 }
@@ -100,8 +101,8 @@ static int grow(bv_record *r)
         *arrs[k] = q;
     }
     for (int w = 0; w < BV_MAXW; w++) {
-        double **s[] = {&r->sn[w], &r->tau[w], &r->fn[w], &r->fy[w]};
-        for (int k = 0; k < 4; k++) {
+        double **s[] = {&r->sn[w], &r->tau[w], &r->fn[w], &r->fy[w], &r->tq[w]};
+        for (int k = 0; k < 5; k++) {
             double *q = realloc(*s[k], (size_t)cap * sizeof(double));
             if (!q)
                 return GR_ERR_NOMEM;
@@ -250,6 +251,7 @@ static int on_tick(void *self, gr_run *run, gr_diag *d)
         r->tau[w][r->nsamp] = st.tau;
         r->fn[w][r->nsamp] = st.fn;
         r->fy[w][r->nsamp] = st.force[1];
+        r->tq[w][r->nsamp] = st.torque;
     }
     sample_tracks(r, sim);
     int rc = gr_flow_field_sample(r->flow, sim, d);
