@@ -169,10 +169,24 @@ static void check_row(FILE *f, const char *check, const char *criterion, const c
             verdict > 0 ? "pass" : verdict == 0 ? "FAIL" : "info");
 }
 
+/* One measured number for summary.csv (read by scripts: bench/, granite ab): its mean,
+ * the half-width of its 95 % interval (empty where the window has no batches) and how the
+ * window was cut, so a reader can tell an interval from a missing one. */
+static void put(FILE *csv, const window *w, const bv_record *r, const char *name,
+                const char *unit, gr_interval iv)
+{
+    if (!isfinite(iv.mean))
+        return;
+    fprintf(csv, "%s,%.9g,", name, iv.mean);
+    if (isfinite(iv.half))
+        fprintf(csv, "%.9g", iv.half);
+    fprintf(csv, ",%s,%d,%.2f,%.6g\n", unit, w->nb, w->len, r->t[w->from]);
+}
+
 /* Steadiness that is not judged against its own mean: the least-squares trend of each
  * wall's sigma_n over the window's batch means, as a drift over the whole window. Fails
  * where a drift of more than 10 % of the mean is found on some wall. */
-static void check_steady(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+static void check_steady(FILE *f, FILE *csv, const gr_sim *sim, const bv_record *r, const window *w)
 {
     char v[600] = "", one[200];
     int ok = w->nb > 0;
@@ -184,6 +198,8 @@ static void check_steady(FILE *f, const gr_sim *sim, const bv_record *r, const w
         gr_interval slope = gr_observe_trend(bt, bm, w->nb);
         double mean = gr_observe_mean(bm, 0, w->nb), drift = slope.mean * T / mean;
         ok &= fabs(drift) <= 0.10;
+        snprintf(one, sizeof one, "drift_sigma_n_%s", wall_label(sim, k));
+        put(csv, w, r, one, "1", (gr_interval){.mean = drift, .half = fabs(slope.half * T / mean)});
         snprintf(one, sizeof one, "%s%s %+.1f +- %.1f %%", k ? "; " : "", wall_label(sim, k),
                  100 * drift, 100 * fabs(slope.half * T / mean));
         strncat(v, one, sizeof v - strlen(v) - 1);
@@ -193,22 +209,26 @@ static void check_steady(FILE *f, const gr_sim *sim, const bv_record *r, const w
               w->nb ? v : "window too short for batches", w->nb ? ok : -1);
 }
 
-static void check_ratio(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+static void check_ratio(FILE *f, FILE *csv, const gr_sim *sim, const bv_record *r, const window *w)
 {
     int ab = wall_index(sim, "AB"), cd = wall_index(sim, "CD");
     if (ab < 0 || cd < 0)
         return;
     char v[400], iv[100], a[100], c[100];
     gr_interval q = ratio_interval(w, r->sn[cd], r->sn[ab], 1.0);
+    gr_interval qc = series_interval(w, r->sn[cd]), qa = series_interval(w, r->sn[ab]);
     fmt_iv(iv, sizeof iv, "%.3f", q);
-    fmt_iv(c, sizeof c, "%.4g", series_interval(w, r->sn[cd]));
-    fmt_iv(a, sizeof a, "%.4g", series_interval(w, r->sn[ab]));
+    fmt_iv(c, sizeof c, "%.4g", qc);
+    fmt_iv(a, sizeof a, "%.4g", qa);
+    put(csv, w, r, "sigma_n_CD_over_AB", "1", q);
+    put(csv, w, r, "sigma_n_CD", "N/m", qc);
+    put(csv, w, r, "sigma_n_AB", "N/m", qa);
     snprintf(v, sizeof v, "%s (CD %s N/m, AB %s N/m)", iv, c, a);
     check_row(f, "sigma_n(CD) / sigma_n(AB)", "mean in [1.5, 2.0] (paper, finding 4)", v,
               q.mean >= 1.5 && q.mean <= 2.0);
 }
 
-static void check_floor(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+static void check_floor(FILE *f, FILE *csv, const gr_sim *sim, const bv_record *r, const window *w)
 {
     int bc = wall_index(sim, "BC");
     if (bc < 0)
@@ -219,7 +239,9 @@ static void check_floor(FILE *f, const gr_sim *sim, const bv_record *r, const wi
     for (int k = 0; k < r->nsamp; k++)
         ones[k] = r->weight;
     char v[300], iv[100];
-    fmt_iv(iv, sizeof iv, "%.3f", ratio_interval(w, r->fn[bc], ones, 1.0));
+    gr_interval share = ratio_interval(w, r->fn[bc], ones, 1.0);
+    fmt_iv(iv, sizeof iv, "%.3f", share);
+    put(csv, w, r, "floor_share", "1", share);
     snprintf(v, sizeof v, "floor normal force / weight %s (weight %.4g N)", iv, r->weight);
     free(ones);
     check_row(f, "floor share of the weight", "printed: the belts' friction on AB (moving "
@@ -234,7 +256,7 @@ static void check_floor(FILE *f, const gr_sim *sim, const bv_record *r, const wi
  * impose it. */
 #define CORE_LEVEL 0.6
 #define EDGE_CELLS 2
-static void check_flow(FILE *f, const bv_record *r, const window *w)
+static void check_flow(FILE *f, FILE *csv, const bv_record *r, const window *w)
 {
     int nb = w->nb ? w->nb : 1;
     double cx[20], cy[20], ratio[20], circ[20];
@@ -262,6 +284,10 @@ static void check_flow(FILE *f, const bv_record *r, const window *w)
     fmt_iv(xs, sizeof xs, "%.3f", X);
     fmt_iv(ys, sizeof ys, "%.3f", Y);
     fmt_iv(cs, sizeof cs, "%.3g", C);
+    put(csv, w, r, "vortex_x", "m", X);
+    put(csv, w, r, "vortex_y", "m", Y);
+    put(csv, w, r, "circulation", "m^2/s", C);
+    put(csv, w, r, "core_strain_ratio", "1", Q);
     snprintf(v, sizeof v, "centre x %s m, y %s m; circulation %s m^2/s (%s)", xs, ys, cs,
              C.mean > 0 ? "counter-clockwise" : "clockwise");
     int inside = X.mean > r->box[0] + margin && X.mean < r->box[2] - margin &&
@@ -280,7 +306,7 @@ static void check_flow(FILE *f, const bv_record *r, const window *w)
 /* Finding 5: the walls' loads add up to a moment on the container. The total z-moment of
  * the forces on all walls about the scenario's moment point, per batch: it must differ
  * from zero (its interval excludes 0). The side walls' shear forces alone are printed. */
-static void check_moment(FILE *f, const gr_sim *sim, const bv_record *r, const window *w)
+static void check_moment(FILE *f, FILE *csv, const gr_sim *sim, const bv_record *r, const window *w)
 {
     int nw = gr_sim_wall_count(sim) < BV_MAXW ? gr_sim_wall_count(sim) : BV_MAXW;
     double *m = calloc((size_t)r->nsamp + 1, sizeof *m);
@@ -295,20 +321,28 @@ static void check_moment(FILE *f, const gr_sim *sim, const bv_record *r, const w
     free(m);
     char v[400], ms[80], ta[80] = "-", tc[80] = "-";
     fmt_iv(ms, sizeof ms, "%.4g", M);
+    put(csv, w, r, "overturning_moment", "N m/m", M);
     int ab = wall_index(sim, "AB"), cd = wall_index(sim, "CD");
-    if (ab >= 0)
-        fmt_iv(ta, sizeof ta, "%.4g", series_interval(w, r->tau[ab]));
-    if (cd >= 0)
-        fmt_iv(tc, sizeof tc, "%.4g", series_interval(w, r->tau[cd]));
+    if (ab >= 0) {
+        gr_interval t = series_interval(w, r->tau[ab]);
+        fmt_iv(ta, sizeof ta, "%.4g", t);
+        put(csv, w, r, "tau_AB", "N/m", t);
+    }
+    if (cd >= 0) {
+        gr_interval t = series_interval(w, r->tau[cd]);
+        fmt_iv(tc, sizeof tc, "%.4g", t);
+        put(csv, w, r, "tau_CD", "N/m", t);
+    }
     snprintf(v, sizeof v, "moment of all wall loads %s N m per m depth; tau AB %s, CD %s N/m",
              ms, ta, tc);
     check_row(f, "overturning moment", "the moment's interval excludes zero (paper, finding "
               "5)", v, isfinite(M.half) ? fabs(M.mean) > M.half : -1);
 }
 
-static void write_checks(FILE *f, const gr_sim *sim, const bv_record *r)
+static void write_checks(FILE *f, FILE *csv, const gr_sim *sim, const bv_record *r)
 {
     window w = steady_window(sim, r);
+    fprintf(csv, "quantity,mean,half_95,unit,batches,batch_samples,window_from_s\n");
     fprintf(f, "Window: t >= %.3f s of the stage (%d samples, the last %.0f %% of the "
             "record). ", r->t[w.from], w.n, 100 * (1 - WINDOW_FROM));
     if (w.nb)
@@ -316,16 +350,16 @@ static void write_checks(FILE *f, const gr_sim *sim, const bv_record *r)
                 "integrated correlation time of the walls' sigma_n is %.1f samples, so a batch "
                 "spans %.1f of them.\n\n", w.nb, w.len, w.tau, w.len / w.tau);
     else
-        fprintf(f, "No intervals: the window holds fewer than 4 batches of twice the "
-                "correlation time (%.1f samples); a longer stage or denser output gives them."
+        fprintf(f, "No intervals: the window holds fewer than 4 batches of twice the walls' "
+                "longest correlation time (2 x %.1f samples); a longer stage gives them."
                 "\n\n", w.tau);
     fprintf(f, "| check | criterion | measured (mean +- 95 %% interval) | result |\n"
             "|---|---|---|---|\n");
-    check_steady(f, sim, r, &w);
-    check_ratio(f, sim, r, &w);
-    check_floor(f, sim, r, &w);
-    check_flow(f, r, &w);
-    check_moment(f, sim, r, &w);
+    check_steady(f, csv, sim, r, &w);
+    check_ratio(f, csv, sim, r, &w);
+    check_floor(f, csv, sim, r, &w);
+    check_flow(f, csv, r, &w);
+    check_moment(f, csv, sim, r, &w);
 }
 
 static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
@@ -346,13 +380,25 @@ static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
     fprintf(f, "```\n\n## Checks\n\nOne run of a chaotic flow: the intervals are those of "
             "its time averages, not of the flow's variation between packings (for that, "
             "several seeds: `granite ab`).\n\n");
-    write_checks(f, sim, r);
+    char cpath[4200];
+    snprintf(cpath, sizeof cpath, "%s/summary.csv", gr_run_out_dir(run));
+    FILE *csv = fopen(cpath, "w");
+    if (!csv) {
+        fclose(f);
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", cpath);
+    }
+    write_checks(f, csv, sim, r);
+    if (fclose(csv)) {
+        fclose(f);
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", cpath);
+    }
     fprintf(f, "\n## Figures\n\n![stresses](fig5_stresses.png)\n\n"
             "![trajectories](fig4_trajectories.png)\n\n");
     for (int k = 0; k < r->snaps_done; k++)
         fprintf(f, "![layers %d](fig3_layers_%d.png)\n", k, k);
     fprintf(f, "\nData: walls.csv (stresses over time), tracks.csv (trajectories), "
-            "particles.pvd (ParaView).\n");
+            "summary.csv (the numbers above with their intervals), particles.pvd (ParaView)."
+            "\n");
     return fclose(f) ? gr_diag_set(d, GR_ERR_IO, "cannot write %s", path) : GR_OK;
 }
 

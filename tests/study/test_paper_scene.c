@@ -4,6 +4,7 @@
  * packing and reproduces the first run's loading stage bit for bit. */
 #include "support.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -67,6 +68,29 @@ static void check_csv(const char *csv)
     free(text);
 }
 
+/* summary.csv holds the report's numbers: the CD/AB row's mean is the one report.md prints */
+static void check_summary(const char *dir)
+{
+    char path[600], want[64];
+    snprintf(path, sizeof path, "%s/summary.csv", dir);
+    char *csv = t_read(path);
+    if (!csv)
+        fail_msg("missing %s", path);
+    assert_true(strncmp(csv, "quantity,mean,half_95,unit,batches,", 35) == 0);
+    const char *row = strstr(csv, "\nsigma_n_CD_over_AB,");
+    assert_non_null(row);
+    double q = strtod(row + strlen("\nsigma_n_CD_over_AB,"), NULL);
+    assert_true(isfinite(q) && q > 0);
+    assert_null(strstr(csv, "nan"));
+    snprintf(path, sizeof path, "%s/report.md", dir);
+    char *md = t_read(path);
+    snprintf(want, sizeof want, "| %.3f ", q);
+    if (!md || !strstr(md, want))
+        fail_msg("report.md does not print the CD/AB ratio %s of summary.csv", want);
+    free(md);
+    free(csv);
+}
+
 static void all_outputs(void **state)
 {
     (void)state;
@@ -101,7 +125,7 @@ static void all_outputs(void **state)
             fail_msg("missing or empty %s", path);
         if (k == 0) {   /* the report carries the checks with measured values */
             assert_non_null(strstr(text, "sigma_n(CD) / sigma_n(AB)"));
-            assert_non_null(strstr(text, "floor normal force vs weight"));
+            assert_non_null(strstr(text, "floor normal force / weight"));
             assert_non_null(strstr(text, "vortex"));
             assert_non_null(strstr(text, "hertz"));
         }
@@ -109,6 +133,7 @@ static void all_outputs(void **state)
     }
     snprintf(path, sizeof path, "%s/walls.csv", dir1);
     check_csv(path);
+    check_summary(dir1);
 
     /* second run: the packing comes from the cache, and the loading is the same run */
     snprintf(args, sizeof args, "run %s " SETS "-o %s", SMALL, dir2);
