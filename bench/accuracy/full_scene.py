@@ -1,0 +1,93 @@
+#!/usr/bin/python3
+"""Side-by-side table of the belt-vortex report's numbers: fast-preset runs on several
+seeds against one paper-stiffness run (bench/accuracy/full_scene.sh prints it).
+
+  full_scene.py --paper DIR FAST_DIR...
+
+Each DIR holds a finished run's summary.csv (and DIR.time: user, system, wall seconds).
+Fast: the mean over the seeds and its 95 % Student interval between seeds (the flow's
+variation between packings, the honest error bar of a chaotic flow). Paper: its time mean
+and the batch-mean interval within the run (a single packing, so it does not hold the
+between-packing variation). The difference is flagged where it exceeds the fast interval.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+try:
+    from scipy.stats import t as student_t
+except ImportError:  # the quantile is all that is needed; scipy is python3-scipy on Debian
+    sys.exit("full_scene.py: needs scipy (apt install python3-scipy)")
+
+ORDER = ["sigma_n_CD_over_AB", "sigma_n_CD", "sigma_n_AB", "floor_share", "circulation",
+         "vortex_x", "vortex_y", "core_strain_ratio", "overturning_moment", "tau_AB",
+         "tau_CD"]
+
+
+def summary(d):
+    path = os.path.join(d, "summary.csv")
+    try:
+        with open(path, newline="") as f:
+            rows = {r["quantity"]: r for r in csv.DictReader(f)}
+    except OSError as e:
+        sys.exit(f"full_scene.py: {path}: {e.strerror} (did the run finish?)")
+    return rows
+
+
+def cost(d):
+    try:
+        with open(d.rstrip("/") + ".time") as f:
+            u, s, e = (float(v) for v in f.read().split()[:3])
+        return u + s, e
+    except (OSError, ValueError):
+        return math.nan, math.nan
+
+
+def between(values):
+    n = len(values)
+    m = sum(values) / n
+    if n < 2:
+        return m, math.nan
+    sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    return m, student_t.ppf(0.975, n - 1) * sd / math.sqrt(n)
+
+
+def fmt(m, h):
+    if not math.isfinite(m):
+        return "-"
+    return f"{m:.4g} +- {h:.2g}" if math.isfinite(h) else f"{m:.4g} (no interval)"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--paper", required=True)
+    ap.add_argument("fast", nargs="+")
+    a = ap.parse_args()
+    fast = [summary(d) for d in a.fast]
+    paper = summary(a.paper)
+    print(f"fast preset: {len(fast)} seeds ({', '.join(os.path.basename(d) for d in a.fast)});"
+          f" paper: {a.paper}")
+    print("| quantity | fast (mean +- 95 % between seeds) | paper (mean +- 95 % batch means) |"
+          " paper - fast | beyond the fast interval |")
+    print("|---|---|---|---|---|")
+    for q in ORDER:
+        vals = [float(s[q]["mean"]) for s in fast if q in s]
+        if not vals or q not in paper:
+            continue
+        fm, fh = between(vals)
+        pm = float(paper[q]["mean"])
+        ph = float(paper[q]["half_95"]) if paper[q]["half_95"] else math.nan
+        d = pm - fm
+        flag = "-" if not math.isfinite(fh) else ("yes" if abs(d) > fh else "no")
+        print(f"| {q} ({paper[q]['unit']}) | {fmt(fm, fh)} | {fmt(pm, ph)} | {d:+.3g} | {flag} |")
+    fc = [cost(d) for d in a.fast]
+    pc = cost(a.paper)
+    fcpu = sorted(c[0] for c in fc)
+    print(f"\ncost: fast median {fcpu[len(fcpu) // 2]:.0f} CPU s per run; paper {pc[0]:.0f} CPU s"
+          f" ({pc[1] / 3600:.2f} h wall)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+#!/bin/sh
+# The fast preset against the paper's stiffness on the full belt-vortex scene (issue 22,
+# docs/accuracy.md). Runs the embedded default scene with the fast preset (E = 10 MPa) on
+# SEEDS packings (seeds 2015, 2016, ...) and once with --preset paper (E = 10 GPa, seed
+# 2015), then prints each measured number of the report (summary.csv) side by side:
+# fast: mean over the seeds with a 95 % interval between seeds; paper: the run's time mean
+# with its batch-mean interval; and the difference.
+#   bench/accuracy/full_scene.sh            # SEEDS=3 fast runs + the paper run
+# Environment: SEEDS (3), LOADING (loading-stage duration, s; default the scenario's),
+# OUT (build/bench-full-scene), THREADS (1), PAPER_DIR (reuse a finished paper run's
+# folder instead of running it: the paper run takes hours on 2 cores), BUILD (build).
+# Finished runs (a summary.csv in their folder) are not run again, so the script resumes.
+set -e
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+build=${BUILD:-$root/build}
+out=${OUT:-$build/bench-full-scene}
+seeds=${SEEDS:-3}
+threads=${THREADS:-1}
+[ -f "$build/CMakeCache.txt" ] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo
+cmake --build "$build" --target granite -j"${JOBS:-2}" >/dev/null
+mkdir -p "$out"
+set --
+[ -n "$LOADING" ] && set -- --set "stages.[1].duration=$LOADING"
+
+# one run into $1 unless it finished before; its CPU and wall seconds into $1.time
+run_one() {
+  dir=$1; shift
+  if [ -f "$dir/summary.csv" ]; then return 0; fi
+  rm -rf "$dir"
+  /usr/bin/time -f "%U %S %e" -o "$dir.time" "$build/granite" run --threads "$threads" \
+    --quiet -o "$dir" "$@"
+}
+
+k=0
+while [ "$k" -lt "$seeds" ]; do
+  seed=$((2015 + k))
+  echo "full_scene.sh: fast preset, seed $seed" >&2
+  run_one "$out/fast_$seed" "$@" --set "particles.[0].seed=$seed"
+  k=$((k + 1))
+done
+paper=${PAPER_DIR:-$out/paper_2015}
+if [ -z "$PAPER_DIR" ]; then
+  echo "full_scene.sh: paper preset (E = 10 GPa), seed 2015: hours" >&2
+  run_one "$paper" "$@" --preset paper
+fi
+/usr/bin/python3 "$here/full_scene.py" --paper "$paper" "$out"/fast_*
+echo "commit $(git -C "$root" rev-parse --short HEAD); load average $(cut -d' ' -f1-3 /proc/loadavg)"
