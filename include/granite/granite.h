@@ -82,6 +82,10 @@ GR_API int gr_scenario_load(const char *path, const char *text, const char *cons
                             int nsets, gr_scenario **out, gr_diag *d);
 GR_API void gr_scenario_free(gr_scenario *sc);
 GR_API const char *gr_scenario_path(const gr_scenario *sc);
+/* Replicate k of the scene: every particle generator's seed moved by k (a generator without
+ * a seed has 1 + its index), modulo 2^32. The seed is a scenario value, so the packing
+ * cache keeps replicates apart. k = 0 leaves the scenario as it is. */
+GR_API int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */
@@ -195,6 +199,23 @@ GR_API gr_sim *gr_run_sim(gr_run *run);
  * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every
  * seconds of simulated time (default a tenth of each stage), at the end, and on *stop. */
 GR_API int gr_run_execute(gr_run *run, gr_diag *d);
+/* Runs the stages before stage `stages` that are left (loading the packing cache first, as
+ * gr_run_execute does) and returns without the final output and checkpoint; a later
+ * gr_run_execute continues with the rest. E.g. the packing alone: the stages up to
+ * gr_run_packing_stage(run) + 1. */
+GR_API int gr_run_execute_until(gr_run *run, int stages, gr_diag *d);
+/* the last stage with cache = true (the packing), or -1 */
+GR_API int gr_run_packing_stage(const gr_run *run);
+/* Starts a run that has not run yet from the state `from` has reached between two stages
+ * (after gr_run_execute_until): particles, contacts, walls, time; the run continues with
+ * from's next stage under its own laws. Both scenarios have the same stages, dimension and
+ * walls; they may differ in the contact laws and their parameters. A contact's history
+ * carries over for the slots whose plugin (name and version) is the same in both; the
+ * others start at zero, as at a first touch. The forces of from's last evaluation are kept
+ * (evaluating them again would advance the history springs twice), so the new laws act
+ * from the first step's force pass on. This is how granite ab gives every variant the same
+ * packing. */
+GR_API int gr_run_adopt(gr_run *run, const gr_run *from, gr_diag *d);
 /* load a checkpoint gr_run_execute wrote for this scenario; the next gr_run_execute
  * continues it (walls.csv appended from where the checkpoint left it, frame numbering
  * continued) and gives the same result, bit for bit, as the run that was never stopped
@@ -241,6 +262,35 @@ GR_API int gr_observe_batch_means(const double *x, int n, int nbatch, double *me
 GR_API gr_interval gr_observe_interval(const double *v, int n);
 /* least-squares slope of x against t and its 95 % interval (t with n - 2 dof) */
 GR_API gr_interval gr_observe_trend(const double *t, const double *x, int n);
+/* A steady window of a run's samples t[0..nsamp): those at t >= t_from, cut into nb
+ * batches at least twice the longest integrated correlation time (tau, samples) of the given
+ * series over the window, 4 to 20 of them; nb = 0 when the window is too short for 4. */
+typedef struct gr_window {
+    int from, n;              /* samples [from, from + n) */
+    int nb;                   /* batches (0: no intervals) */
+    double tau, len;          /* correlation time and batch length, samples */
+} gr_window;
+GR_API gr_window gr_observe_window(const double *t, int nsamp, double t_from,
+                                   const double *const *series, int nseries);
+/* batch b's samples [lo, hi) (the whole window when nb = 0) */
+GR_API void gr_observe_window_batch(const gr_window *w, int b, int *lo, int *hi);
+/* the window's mean of x and its interval over the batch means (half NaN without batches) */
+GR_API gr_interval gr_observe_window_mean(const gr_window *w, const double *x);
+/* num / den of the batch means, per batch, and their interval */
+GR_API gr_interval gr_observe_window_ratio(const gr_window *w, const double *num,
+                                           const double *den);
+
+/* Paired comparison of n replicates (b[k] and a[k] from the same packing k): the mean of
+ * b - a with its 95 % interval (Student's t, n - 1 dof; 0 when every difference is the
+ * same), the two-sided p of the paired t-test (1 when every difference is 0, 0 when all are
+ * the same non-zero value) and of the exact sign-flip permutation test over all 2^n sign
+ * patterns (n <= 20; it cannot go below 2^-(n-1)). NaN where a value does not exist (no
+ * interval or t-test for n < 2). */
+typedef struct gr_paired {
+    int n;
+    double mean, half, p_t, p_perm;
+} gr_paired;
+GR_API gr_paired gr_observe_paired(const double *a, const double *b, int n);
 /* translational kinetic energy (no spin) */
 GR_API double gr_observe_translational_ke(const gr_sim *sim);
 /* the mean particle's m g d, the scale of a settle threshold (J) */

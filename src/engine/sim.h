@@ -151,5 +151,11 @@ int gr_sim_state_prepare(const gr_sim *sim, gr_state_image *im, const char *path
 /* replaces the simulation's state with the prepared image (cannot fail; frees it) */
 void gr_sim_state_commit(gr_sim *sim, gr_state_image *im);
 void gr_state_image_free(gr_state_image *im);
+/* Replaces sim's state with the one `from` has reached (a scene that differs at most in its
+ * laws): particles, contacts, walls, time and step; a contact's history carries over for
+ * the slots whose plugin is the same in both, the rest starts at zero. The forces stay
+ * from's, so the next step's first half kick is from's and its force pass sim's. what
+ * names the source in messages. */
+int gr_sim_adopt(gr_sim *sim, const gr_sim *from, const char *what, gr_diag *d);
 
 #endif

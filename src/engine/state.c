@@ -54,7 +54,56 @@ void gr_sim_state_info(const gr_sim *sim, gr_state_info *h)
 
 static void put(gr_byte_sink *o, const void *p, size_t n) { o->put(o->ctx, p, n); }
 
-static void put_pairs(gr_byte_sink *o, const gr_sim *sim)
+/* What of one chain's per-contact history carries over into another chain's layout: the
+ * slots that hold the same plugin (kind, name, version, history size) in both, byte for
+ * byte; every other byte starts at zero, as a new contact's history does. The identity
+ * (same layout throughout) copies whole records, padding included. */
+typedef struct hist_map {
+    size_t from, to;           /* history bytes per contact in each layout */
+    bool identity;
+    int n;
+    size_t off_from[GR_SLOTS], off_to[GR_SLOTS], len[GR_SLOTS];
+} hist_map;
+
+static bool same_plugin(const gr_plugin *a, const gr_plugin *b, int dim)
+{
+    return a && b && a->kind == b->kind && !strcmp(a->name, b->name) &&
+           !strcmp(a->version, b->version) &&
+           gr_plugin_state_bytes(a, dim) == gr_plugin_state_bytes(b, dim);
+}
+
+static hist_map chain_map(const gr_chain *from, const gr_chain *to, int dim)
+{
+    hist_map m = {.from = from->state_size, .to = to->state_size};
+    bool same = m.from == m.to;
+    for (int k = 0; k < GR_SLOTS; k++) {
+        const gr_slot *a = &from->slot[k], *b = &to->slot[k];
+        size_t len = a->desc ? gr_plugin_state_bytes(a->desc, dim) : 0;
+        bool carried = same_plugin(a->desc, b->desc, dim);
+        same &= carried ? a->state_offset == b->state_offset : !a->desc && !b->desc;
+        if (carried && len) {
+            m.off_from[m.n] = a->state_offset;
+            m.off_to[m.n] = b->state_offset;
+            m.len[m.n++] = len;
+        }
+    }
+    m.identity = same;
+    return m;
+}
+
+static void put_history(gr_byte_sink *o, const unsigned char *h, const hist_map *m)
+{
+    if (m->identity) {
+        put(o, h, m->from);
+        return;
+    }
+    unsigned char rec[GR_MAX_STATE] = {0};
+    for (int k = 0; k < m->n; k++)
+        memcpy(rec + m->off_to[k], h + m->off_from[k], m->len[k]);
+    put(o, rec, m->to);
+}
+
+static void put_pairs(gr_byte_sink *o, const gr_sim *sim, const hist_map *m)
 {
     const gr_neigh *nb = &sim->nb;
     size_t S = sim->chain.state_size;
@@ -64,11 +113,27 @@ static void put_pairs(gr_byte_sink *o, const gr_sim *sim)
                 continue;
             int32_t ids[2] = {sim->p.id[i], sim->p.id[nb->j[k]]};
             put(o, ids, sizeof ids);
-            put(o, nb->hist + k * S, S);
+            put_history(o, nb->hist + k * S, m);
         }
 }
 
-void gr_sim_state_put(const gr_sim *sim, gr_byte_sink *o)
+static void put_wall(gr_byte_sink *o, const gr_wall *wl, const hist_map *m)
+{
+    uint64_t hdr[2] = {m->to, wl->nkeys};
+    put(o, hdr, sizeof hdr);
+    gr_wall_stats st = wl->stats;   /* measured totals, escape counts */
+    st.name = NULL;                 /* a pointer: the same state gives the same bytes */
+    put(o, &st, sizeof st);
+    put(o, wl->keys, wl->nkeys * sizeof(uint64_t));
+    if (m->identity)
+        put(o, wl->hist, wl->nkeys * m->from);
+    else
+        for (size_t k = 0; k < wl->nkeys && m->to; k++)
+            put_history(o, wl->hist ? wl->hist + k * m->from : NULL, m);
+}
+
+/* the state of sim in the history layouts of `to` (sim's own when to is NULL) */
+static void state_put(const gr_sim *sim, const gr_sim *to, gr_byte_sink *o)
 {
     gr_particles *p = (gr_particles *)&sim->p;
     double **arr[32];
@@ -78,17 +143,18 @@ void gr_sim_state_put(const gr_sim *sim, gr_byte_sink *o)
     put(o, p->id, p->n * sizeof(int32_t));
     put(o, p->mat, p->n * sizeof(int32_t));
     put(o, p->layer, p->n * sizeof(int32_t));
-    put_pairs(o, sim);
+    hist_map pm = chain_map(&sim->chain, to ? &to->chain : &sim->chain, sim->dim);
+    put_pairs(o, sim, &pm);
     for (int w = 0; w < sim->nwalls; w++) {
         const gr_wall *wl = &sim->walls[w];
-        uint64_t hdr[2] = {wl->chain.state_size, wl->nkeys};
-        put(o, hdr, sizeof hdr);
-        gr_wall_stats st = wl->stats;   /* measured totals, escape counts */
-        st.name = NULL;                 /* a pointer: the same state gives the same bytes */
-        put(o, &st, sizeof st);
-        put(o, wl->keys, wl->nkeys * sizeof(uint64_t));
-        put(o, wl->hist, wl->nkeys * wl->chain.state_size);
+        hist_map wm = chain_map(&wl->chain, to ? &to->walls[w].chain : &wl->chain, sim->dim);
+        put_wall(o, wl, &wm);
     }
+}
+
+void gr_sim_state_put(const gr_sim *sim, gr_byte_sink *o)
+{
+    state_put(sim, NULL, o);
 }
 
 /* ---- reading -------------------------------------------------------------------------- */
@@ -391,4 +457,98 @@ void gr_sim_state_commit(gr_sim *sim, gr_state_image *im)
     sim->drift_bound = INFINITY;
     sim->pend_reduce = sim->pend_kick = false;
     gr_state_image_free(im);
+}
+
+/* ---- one simulation's state into another (gr_sim_adopt) ------------------------------- */
+
+typedef struct mem_stream {
+    unsigned char *p;
+    size_t n, cap, at;
+    bool bad;
+} mem_stream;
+
+static void mem_put(void *ctx, const void *src, size_t n)
+{
+    mem_stream *m = ctx;
+    if (m->bad || !n)
+        return;
+    if (m->n + n > m->cap) {
+        size_t cap = m->cap ? m->cap : 1 << 16;
+        while (cap < m->n + n)
+            cap *= 2;
+        unsigned char *q = realloc(m->p, cap);
+        if (!q) {
+            m->bad = true;
+            return;
+        }
+        m->p = q;
+        m->cap = cap;
+    }
+    memcpy(m->p + m->n, src, n);
+    m->n += n;
+}
+
+static int mem_get(void *ctx, void *dst, size_t n)
+{
+    mem_stream *m = ctx;
+    if (n > m->n - m->at)
+        return 0;
+    if (n)
+        memcpy(dst, m->p + m->at, n);
+    m->at += n;
+    return 1;
+}
+
+static size_t mem_left(void *ctx)
+{
+    const mem_stream *m = ctx;
+    return m->n - m->at;
+}
+
+static int adopt_check(const gr_sim *sim, const gr_sim *from, gr_diag *d)
+{
+    if (from->dim != sim->dim || from->p.rot != sim->p.rot || from->nwalls != sim->nwalls)
+        return gr_diag_set(d, GR_ERR_INVALID, "cannot start from another scene's state: the "
+                           "dimension, the spin integration or the number of walls differ");
+    for (int w = 0; w < sim->nwalls; w++)
+        if (strcmp(sim->walls[w].name, from->walls[w].name))
+            return gr_diag_set(d, GR_ERR_INVALID, "cannot start from another scene's state: "
+                               "its wall %d is '%s', here '%s'", w + 1, from->walls[w].name,
+                               sim->walls[w].name);
+    return GR_OK;
+}
+
+/* The state goes through the same byte stream a checkpoint holds, translated into this
+ * simulation's history layouts, and is read back with every check a checkpoint gets. The
+ * time step stays this simulation's own. from must be settled (a stage loop's end is). */
+int gr_sim_adopt(gr_sim *sim, const gr_sim *from, const char *what, gr_diag *d)
+{
+    int rc = adopt_check(sim, from, d);
+    if (rc)
+        return rc;
+    mem_stream m = {0};
+    gr_byte_sink sink = {mem_put, &m};
+    state_put(from, sim, &sink);
+    if (m.bad) {
+        free(m.p);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory copying %s", what);
+    }
+    gr_state_info h;
+    gr_sim_state_info(from, &h);
+    h.pair_state = sim->chain.state_size;
+    h.dt = sim->dt;
+    gr_byte_source src = {mem_get, mem_left, &m};
+    gr_state_image *im = NULL;
+    rc = gr_sim_state_read(sim, &h, 4, &src, what, &im, d);
+    if (!rc && m.at != m.n)
+        rc = gr_diag_set(d, GR_ERR_INVALID, "%s: state length does not match", what);
+    if (!rc)
+        rc = gr_sim_state_prepare(sim, im, what, d);
+    free(m.p);
+    if (rc) {
+        gr_state_image_free(im);
+        return rc;
+    }
+    gr_sim_state_commit(sim, im);
+    return GR_OK;
 }

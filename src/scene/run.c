@@ -136,3 +136,52 @@ void gr_run_describe(const gr_run *run, FILE *f)
         fprintf(f, " %s(%g s)", run->stages[k].name, run->stages[k].duration);
     fprintf(f, "\n");
 }
+
+/* ---- sharing a packing between runs of different laws (granite ab) -------------------- */
+
+int gr_run_packing_stage(const gr_run *run)
+{
+    for (int k = run->nstages - 1; k >= 0; k--)
+        if (run->stages[k].cache)
+            return k;
+    return -1;
+}
+
+static int same_stages(const gr_run *run, const gr_run *from, gr_diag *d)
+{
+    if (from->nstages != run->nstages)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s has %d stages, %s %d: a run continues "
+                           "another's state only over the same stages", from->sc->path,
+                           from->nstages, run->sc->path, run->nstages);
+    for (int k = 0; k < run->nstages; k++)
+        if (strcmp(run->stages[k].name, from->stages[k].name))
+            return gr_diag_set(d, GR_ERR_INVALID, "stage %d is '%s' in one run and '%s' in "
+                               "the other: a run continues another's state only over the "
+                               "same stages", k + 1, from->stages[k].name,
+                               run->stages[k].name);
+    return GR_OK;
+}
+
+int gr_run_adopt(gr_run *run, const gr_run *from, gr_diag *d)
+{
+    if (run->started || run->resumed || gr_sim_steps(run->sim) != 0)
+        return gr_diag_set(d, GR_ERR_INVALID, "a run takes another's state only before it "
+                           "starts");
+    int rc = same_stages(run, from, d);
+    if (rc)
+        return rc;
+    if (from->stage >= run->nstages)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s has run every stage: nothing is left to "
+                           "run from its state", from->sc->path);
+    char what[600];
+    snprintf(what, sizeof what, "the state of %s before stage '%s'", from->sc->path,
+             from->stages[from->stage].name);
+    if ((rc = gr_sim_adopt(run->sim, from->sim, what, d)))
+        return rc;
+    run->stage = from->stage;
+    run->stage_t0 = from->stage_t0;
+    run->adopted = true;
+    fprintf(run->log, "granite: starting from %s (%zu particles, t = %g s)\n", what,
+            gr_sim_count(run->sim), gr_sim_time(run->sim));
+    return GR_OK;
+}

@@ -293,3 +293,32 @@ int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_ma
     return gr_diag_set(d, GR_ERR_INVALID, "%s: unknown material '%s' (defined: %s)", WHERE(c),
                        name ? name : "(not a string)", list);
 }
+
+/* ---- replicates ----------------------------------------------------------------------- */
+
+/* Replicate k of a scene is the same scene with every generator's seed moved by k (a group
+ * without a seed has the default 1 + its index, as generate.c gives it). The seed is a
+ * setting like any other, so the packing cache tells replicates apart by itself. */
+int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d)
+{
+    config_setting_t *ps = config_lookup(&sc->cfg, "particles");
+    int n = ps ? config_setting_length(ps) : 0;
+    for (int i = 0; i < n && k; i++) {
+        config_setting_t *g = config_setting_get_elem(ps, (unsigned)i);
+        if (!config_setting_is_group(g))
+            continue;   /* the builder refuses it, naming the line */
+        config_setting_t *s = config_setting_get_member(g, "seed");
+        double seed = 1 + i;
+        if (s && !gr_setting_number(s, &seed))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s:%u: 'seed' must be a number", sc->path,
+                               config_setting_source_line(s));
+        double shifted = fmod(floor(seed) + (double)k, 4294967296.0);
+        shifted += shifted < 0 ? 4294967296.0 : 0;
+        if (s)
+            config_setting_remove(g, "seed");
+        s = config_setting_add(g, "seed", CONFIG_TYPE_INT64);
+        if (!s || !config_setting_set_int64(s, (long long)shifted))
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
+    return GR_OK;
+}

@@ -89,6 +89,8 @@ struct gr_run {
     double last_ckpt;          /* time of the last checkpoint written; <0 none */
     int begun;                 /* 1 + the stage whose start (overrides, output) has run */
     bool resumed;              /* state read by gr_run_resume: continue, do not start over */
+    bool adopted;              /* state taken from another run (gr_run_adopt) */
+    bool started;              /* gr_run_execute(_until) has loaded the cache, opened outputs */
     long resume_csv;           /* walls.csv length when the resumed checkpoint was saved */
     int resume_threads;
     double loop_wall, loop_cpu, loop_psteps;   /* gr_run_loop_time */

@@ -448,14 +448,35 @@ static int run_stage(gr_run *run, gr_diag *d)
     return rc ? rc : stage_end(run, d);
 }
 
+/* the stages from the current one up to (not including) `until`; the first call loads the
+ * packing cache (unless the run resumed or adopted a state) and opens the outputs */
+static int execute_stages(gr_run *run, int until, gr_diag *d)
+{
+    int rc = GR_OK;
+    if (!run->started) {
+        run->last_ckpt = run->resumed ? run->last_ckpt : -1;
+        if (gr_sim_steps(run->sim) == 0 && !run->resumed && !run->adopted)
+            rc = gr_run_cache_load(run, d);
+        if (!rc)
+            rc = open_outputs(run, d);
+        run->started = true;
+    }
+    for (; !rc && run->stage < until; run->stage++)
+        rc = run_stage(run, d);
+    return rc;
+}
+
+int gr_run_execute_until(gr_run *run, int stages, gr_diag *d)
+{
+    int rc = execute_stages(run, stages < run->nstages ? stages : run->nstages, d);
+    if (rc)
+        name_last_checkpoint(run, d);
+    return rc;
+}
+
 int gr_run_execute(gr_run *run, gr_diag *d)
 {
-    run->last_ckpt = run->resumed ? run->last_ckpt : -1;
-    int rc = gr_sim_steps(run->sim) == 0 && !run->resumed ? gr_run_cache_load(run, d) : GR_OK;
-    if (!rc)
-        rc = open_outputs(run, d);
-    for (; !rc && run->stage < run->nstages; run->stage++)
-        rc = run_stage(run, d);
+    int rc = execute_stages(run, run->nstages, d);
     if (!rc)
         rc = write_output(run, d);
     if (!rc)   /* the finished state: a --resume of it has nothing left to do */
