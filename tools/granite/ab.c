@@ -1,125 +1,117 @@
-/* granite ab: run one scenario once per variant (each variant a list of --set overrides)
- * and put the observables side by side, with the differences to the first variant.
+/* granite ab: one scene, several variants of --set overrides, each run on N paired
+ * replicates, compared with intervals and paired tests (ab.h lists the parts).
  *
- * Every variant runs through the embedding API exactly as `granite run` would (all stages,
- * their wall overrides and early ends); a per-step hook (gr_run_options.on_step) records the
- * kinetic energy history for the settle time. */
-#include "cli.h"
+ * This file reads the command line (getopt_long: options are options, variants are
+ * NAME:key=value) and validates everything before anything is written: every variant's
+ * scenario is loaded and its run built, the observables are checked against the scene, and
+ * each variant is told whether it can start from the shared packing. */
+#include "ab.h"
 
 #include <errno.h>
+#include <getopt.h>
 #include <math.h>
-#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
-
-#define AB_MAX_VARIANTS 16
-#define AB_MAX_SETS 128
-#define AB_MAX_WALLS 16
-#define AB_NAME_MAX 32
-#define KE_EVERY 10          /* steps between kinetic energy samples for the settle time */
-#define SETTLE_FRACTION 1e-5 /* default settle threshold, of m g d per particle */
-#define STD_GRAVITY 9.81
-
-typedef struct variant {
-    char name[AB_NAME_MAX];
-    const char *sets[AB_MAX_SETS];
-    int nsets;
-} variant;
-
-typedef struct ab_args {
-    const char *scenario, *out_dir;
-    const char *common[AB_MAX_SETS];   /* --set: applied to every variant */
-    int ncommon;
-    variant v[AB_MAX_VARIANTS];
-    int nv;
-    double settle_ke;                  /* J per particle; <= 0: the default */
-    int up;                            /* vertical axis for the angle of repose */
-    int force, quiet;
-} ab_args;
-
-/* what one run gives; NaN where a value does not exist (no settling, no pile) */
-typedef struct ab_obs {
-    int rc;                            /* exit code of the variant, 0 when it ran */
-    char error[GR_DIAG_MSG];
-    double n, time, steps, wall_s, ke, contacts, settle, repose, threshold;
-    int nwalls;
-    char wall_name[AB_MAX_WALLS][64];
-    double wall_fn[AB_MAX_WALLS], wall_ft[AB_MAX_WALLS], wall_contacts[AB_MAX_WALLS];
-} ab_obs;
-
-/* ---- arguments ------------------------------------------------------------------------- */
 
 static void ab_usage(FILE *f)
 {
     fprintf(f,
-            "usage: granite ab SCENARIO --a key=value [--a key=value]... --b key=value...\n"
-            "                  [--c key=value]... [--variant NAME:key=value]... [--set k=v]...\n"
-            "                  [-o DIR] [--settle-ke J] [--up x|y|z] [--force] [--quiet]\n"
+            "usage: granite ab SCENARIO NAME[:key=value]... [options]\n"
             "\n"
-            "Runs SCENARIO once per variant and writes a side-by-side table of observables to\n"
-            "stdout, DIR/ab.md and DIR/ab.csv (default DIR: ab-out); each variant's own run\n"
-            "output (walls.csv, VTK) goes to DIR/NAME/.\n"
+            "Runs SCENARIO once per variant and seed and compares the variants: per\n"
+            "observable the mean over seeds with its 95 %% interval, and per variant against\n"
+            "the first the paired difference with its interval, the p-values of a paired\n"
+            "t-test and of an exact sign-flip permutation test, and whether it is significant\n"
+            "at 5 %% (by the t-test). Tables go to stdout, DIR/ab.md and DIR/ab.csv, the\n"
+            "runs' values to DIR/runs.csv, their cost to DIR/cost.csv, a picture of the\n"
+            "means and intervals to DIR/ab.png.\n"
             "\n"
-            "  --NAME key=value        adds a --set override to variant NAME (any name of\n"
-            "                          letters, digits and _, e.g. --a, --b, --soft); two or\n"
-            "                          more variants, in order of first mention; the first\n"
-            "                          is the reference of the difference columns\n"
-            "  --variant NAME:key=value  the same; --variant NAME alone adds a variant that\n"
-            "                          runs the scenario as it is\n"
-            "  --set key=value         applied to every variant (before its own overrides)\n"
-            "  --settle-ke J           settle threshold: translational kinetic energy per\n"
-            "                          particle in J (default 1e-5 m g d with the mean\n"
-            "                          particle mass and diameter, g = 9.81 m/s^2)\n"
-            "  --up x|y|z              vertical axis of the heap (default y: the 2D scene's\n"
-            "                          up, and the rough-floor's height axis in 3D)\n"
+            "Variants: NAME:key=value adds one --set override to variant NAME (repeat for\n"
+            "more; NAME alone: the scenario as it is); two or more, in order of first\n"
+            "mention; the first is the reference. NAME: letters, digits, _.\n"
             "\n"
-            "Observables: particles, simulated time, steps, wall-clock run time, final kinetic\n"
-            "energy, particle-particle contacts, settle time (the time from which the\n"
-            "translational kinetic energy per particle stays below the threshold to the end\n"
-            "of the run, sampled every 10 steps; '-' if it ends above; translational, since\n"
-            "no law resists twisting and a grain may spin in place on a heap at rest), angle\n"
-            "of repose (slope of the free surface of the heap: the top of\n"
-            "the highest particle in radial bins of one diameter about the median centre,\n"
-            "fitted between 20%% and 80%% of the heap height; meaningful for a heap on a floor),\n"
-            "and for each wall its contacts and final sums of normal and tangential force.\n"
+            "Replicates are paired: replicate k of every variant moves every particle\n"
+            "generator's seed by k and starts from the same packing k, made once with the\n"
+            "base scenario's laws (SCENARIO with the --set values) by its packing stage (the\n"
+            "last with cache = true). A variant that changes something the packing depends\n"
+            "on (anything but the contact laws, the output, the study and the stages after\n"
+            "the packing) packs its own, and the table says so.\n"
             "\n"
-            "A slot is switched off with law=none, e.g. --a contact.rolling.law=none.\n"
-            "example: granite ab scenarios/pile_rolling.cfg --a contact.rolling.law=none \\\n"
-            "           --b contact.rolling.mu_r=0.2 --c contact.rolling.law=c\n");
+            "options:\n"
+            "  -V, --variant NAME[:key=value]  a variant (the same as the bare form)\n"
+            "  -s, --set key=value    applied to every variant and to the shared packing\n"
+            "  -n, --seeds N          replicates per variant (default 1; 1 to %d)\n"
+            "  -o, --out DIR          output folder (default ab-out); run the same command\n"
+            "                         again to continue a comparison that was stopped: the\n"
+            "                         finished runs are kept, a larger --seeds adds to them\n"
+            "  -j, --jobs N           runs at a time, each its own process (default: the\n"
+            "                         cores this process may use, divided by --threads)\n"
+            "      --threads N        worker threads per run (default 1; the result of a\n"
+            "                         run is bit-identical for a fixed count, whatever -j)\n"
+            "  -O, --observe LIST     observables, comma-separated (default: by scene);\n"
+            "                         --observe list prints those the scene offers\n"
+            "      --pack-per-variant every variant packs its own (replicate k: seed + k)\n"
+            "      --steady-from F    the steady window: the last stage after the share F\n"
+            "                         of its duration (default 0.25)\n"
+            "      --samples N        sampling instants over the last stage (default 400)\n"
+            "      --settle-ke J      settle threshold, translational kinetic energy per\n"
+            "                         particle (default 1e-5 m g d of the mean particle)\n"
+            "      --up x|y|z         the heap's vertical axis (default y)\n"
+            "      --force            run a time step far above the critical one\n"
+            "  -q, --quiet            no progress line\n"
+            "\n"
+            "example: granite ab scenarios/pile_rolling.cfg none:contact.rolling.law=none \\\n"
+            "           A:contact.rolling.mu_r=0.2 C:contact.rolling.law=c --seeds 5\n",
+            AB_MAX_SEEDS);
 }
 
-static int is_name(const char *s)
+/* ---- arguments ------------------------------------------------------------------------- */
+
+static int is_name(const char *s, size_t len)
 {
-    if (!*s || strlen(s) >= AB_NAME_MAX)
+    if (!len || len >= AB_NAME_MAX)
         return 0;
-    for (; *s; s++)
-        if (!(*s == '_' || (*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') ||
-              (*s >= '0' && *s <= '9')))
+    for (size_t k = 0; k < len; k++)
+        if (!(s[k] == '_' || (s[k] >= 'a' && s[k] <= 'z') || (s[k] >= 'A' && s[k] <= 'Z') ||
+              (s[k] >= '0' && s[k] <= '9')))
             return 0;
     return 1;
 }
 
-static variant *find_variant(ab_args *a, const char *name, size_t len)
+static ab_variant *find_variant(ab_config *c, const char *name, size_t len)
 {
-    for (int k = 0; k < a->nv; k++)
-        if (strlen(a->v[k].name) == len && !strncmp(a->v[k].name, name, len))
-            return &a->v[k];
-    if (a->nv == AB_MAX_VARIANTS) {
+    for (int k = 0; k < c->nv; k++)
+        if (strlen(c->v[k].name) == len && !strncmp(c->v[k].name, name, len))
+            return &c->v[k];
+    if (c->nv == AB_MAX_VARIANTS) {
         fprintf(stderr, "granite ab: at most %d variants\n", AB_MAX_VARIANTS);
         return NULL;
     }
-    variant *v = &a->v[a->nv++];
+    ab_variant *v = &c->v[c->nv++];
     snprintf(v->name, sizeof v->name, "%.*s", (int)len, name);
     return v;
 }
 
-static int add_set(variant *v, const char *kv)
+/* NAME or NAME:key=value */
+static int add_variant(ab_config *c, const char *spec)
 {
-    if (!strchr(kv, '=')) {
+    const char *colon = strchr(spec, ':');
+    size_t len = colon ? (size_t)(colon - spec) : strlen(spec);
+    if (!is_name(spec, len)) {
+        fprintf(stderr, "granite ab: variant '%s': expected NAME or NAME:key=value (NAME of "
+                "letters, digits and _, at most %d)\n", spec, AB_NAME_MAX - 1);
+        return EXIT_USAGE;
+    }
+    ab_variant *v = find_variant(c, spec, len);
+    if (!v)
+        return EXIT_USAGE;
+    if (!colon)
+        return EXIT_OK;
+    const char *kv = colon + 1, *eq = strchr(kv, '=');
+    if (!eq || eq == kv) {
         fprintf(stderr, "granite ab: variant %s: expected key=value (got '%s')\n", v->name, kv);
         return EXIT_USAGE;
     }
@@ -131,356 +123,145 @@ static int add_set(variant *v, const char *kv)
     return EXIT_OK;
 }
 
-/* --variant NAME[:key=value] */
-static int add_variant_spec(ab_args *a, const char *spec)
+static int parse_long(const char *opt, const char *val, long lo, long hi, long *out)
 {
-    const char *colon = strchr(spec, ':');
-    size_t len = colon ? (size_t)(colon - spec) : strlen(spec);
-    char name[AB_NAME_MAX];
-    snprintf(name, sizeof name, "%.*s", (int)(len < AB_NAME_MAX ? len : 0), spec);
-    if (!is_name(name)) {
-        fprintf(stderr, "granite ab: --variant '%s': expected NAME or NAME:key=value\n", spec);
+    char *end;
+    errno = 0;
+    long x = strtol(val, &end, 10);
+    if (!*val || *end || errno || x < lo || x > hi) {
+        fprintf(stderr, "granite ab: %s needs a whole number in [%ld, %ld] (got '%s')\n", opt,
+                lo, hi, val);
         return EXIT_USAGE;
     }
-    variant *v = find_variant(a, spec, len);
-    if (!v)
-        return EXIT_USAGE;
-    return colon ? add_set(v, colon + 1) : EXIT_OK;
+    *out = x;
+    return EXIT_OK;
 }
 
-static int parse_option(ab_args *a, int argc, char **argv, int *k)
+static int parse_double(const char *opt, const char *val, double lo, double hi, int open_lo,
+                        double *out)
 {
-    const char *s = argv[*k];
-    const char *val = *k + 1 < argc ? argv[*k + 1] : NULL;
-    int takes = !strcmp(s, "-o") || !strcmp(s, "--out") || !strcmp(s, "--set") ||
-                !strcmp(s, "--settle-ke") || !strcmp(s, "--variant") || !strcmp(s, "--up") ||
-                (s[0] == '-' && s[1] == '-' && is_name(s + 2));
-    if (!strcmp(s, "--force") || !strcmp(s, "--quiet") || !strcmp(s, "-q")) {
-        *(s[2] == 'f' ? &a->force : &a->quiet) = 1;
-        return EXIT_OK;
-    }
-    if (!takes) {
-        fprintf(stderr, "granite ab: unknown option '%s' (try granite ab --help)\n", s);
+    char *end;
+    double x = strtod(val, &end);
+    if (!*val || *end || !isfinite(x) || x < lo || (open_lo && x == lo) || x > hi) {
+        fprintf(stderr, "granite ab: %s needs a number in %s%g, %g] (got '%s')\n", opt,
+                open_lo ? "(" : "[", lo, hi, val);
         return EXIT_USAGE;
     }
-    if (!val) {
-        fprintf(stderr, "granite ab: %s needs a value\n", s);
-        return EXIT_USAGE;
-    }
-    ++*k;
-    if (!strcmp(s, "-o") || !strcmp(s, "--out")) {
-        a->out_dir = val;
-    } else if (!strcmp(s, "--set")) {
-        if (a->ncommon == AB_MAX_SETS)
-            return EXIT_USAGE;
-        a->common[a->ncommon++] = val;
-    } else if (!strcmp(s, "--settle-ke")) {
-        char *end;
-        a->settle_ke = strtod(val, &end);
-        if (*end || !(a->settle_ke > 0)) {
-            fprintf(stderr, "granite ab: --settle-ke needs a positive number (got '%s')\n", val);
+    *out = x;
+    return EXIT_OK;
+}
+
+enum { OPT_THREADS = 1000, OPT_PPV, OPT_STEADY, OPT_SAMPLES, OPT_SETTLE, OPT_UP, OPT_FORCE };
+
+static const struct option long_opts[] = {
+    {"variant", required_argument, NULL, 'V'}, {"set", required_argument, NULL, 's'},
+    {"seeds", required_argument, NULL, 'n'},   {"out", required_argument, NULL, 'o'},
+    {"jobs", required_argument, NULL, 'j'},    {"threads", required_argument, NULL, OPT_THREADS},
+    {"observe", required_argument, NULL, 'O'}, {"pack-per-variant", no_argument, NULL, OPT_PPV},
+    {"steady-from", required_argument, NULL, OPT_STEADY},
+    {"samples", required_argument, NULL, OPT_SAMPLES},
+    {"settle-ke", required_argument, NULL, OPT_SETTLE}, {"up", required_argument, NULL, OPT_UP},
+    {"force", no_argument, NULL, OPT_FORCE},   {"quiet", no_argument, NULL, 'q'},
+    {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+
+static int one_option(ab_config *c, int opt, const char *val)
+{
+    long x = 0;
+    int rc = EXIT_OK;
+    switch (opt) {
+    case 'V': return add_variant(c, val);
+    case 's':
+        if (c->ncommon == AB_MAX_SETS || !strchr(val, '=')) {
+            fprintf(stderr, "granite ab: --set needs key=value (at most %d; got '%s')\n",
+                    AB_MAX_SETS, val);
             return EXIT_USAGE;
         }
-    } else if (!strcmp(s, "--up")) {
+        c->common[c->ncommon++] = val;
+        return EXIT_OK;
+    case 'n': rc = parse_long("--seeds", val, 1, AB_MAX_SEEDS, &x); c->seeds = (int)x; break;
+    case 'j': rc = parse_long("--jobs", val, 1, 256, &x); c->jobs = (int)x; break;
+    case OPT_THREADS:
+        rc = parse_long("--threads", val, 1, 256, &x);
+        c->threads = (int)x;
+        break;
+    case OPT_SAMPLES:
+        rc = parse_long("--samples", val, 20, 100000, &x);
+        c->samples = (int)x;
+        break;
+    case 'o': c->out_dir = val; break;
+    case 'O': c->observe = val; break;
+    case OPT_PPV: c->pack_per_variant = 1; break;
+    case OPT_FORCE: c->force = 1; break;
+    case 'q': c->quiet = 1; break;
+    case OPT_STEADY: return parse_double("--steady-from", val, 0, 0.95, 0, &c->steady_from);
+    case OPT_SETTLE: return parse_double("--settle-ke", val, 0, 1e300, 1, &c->settle_ke);
+    case OPT_UP:
         if (!val[0] || val[1] || val[0] < 'x' || val[0] > 'z') {
             fprintf(stderr, "granite ab: --up takes x, y or z (got '%s')\n", val);
             return EXIT_USAGE;
         }
-        a->up = val[0] - 'x';
-    } else if (!strcmp(s, "--variant")) {
-        return add_variant_spec(a, val);
-    } else {
-        variant *v = find_variant(a, s + 2, strlen(s + 2));
-        return v ? add_set(v, val) : EXIT_USAGE;
+        c->up = val[0] - 'x';
+        break;
+    default: return EXIT_USAGE;
     }
-    return EXIT_OK;
+    return rc;
 }
 
-static int parse_ab_args(int argc, char **argv, ab_args *a)
+static int bad_option(int argc, char **argv, int opt)
 {
-    for (int k = 1; k < argc; k++) {
-        int rc = EXIT_OK;
-        if (argv[k][0] == '-' && argv[k][1])
-            rc = parse_option(a, argc, argv, &k);
-        else if (!a->scenario)
-            a->scenario = argv[k];
-        else {
-            fprintf(stderr, "granite ab: one scenario only (got '%s' and '%s')\n", a->scenario,
-                    argv[k]);
-            rc = EXIT_USAGE;
-        }
+    const char *arg = optind - 1 < argc ? argv[optind - 1] : "?";
+    if (opt == ':')
+        fprintf(stderr, "granite ab: %s needs a value\n", arg);
+    else
+        fprintf(stderr, "granite ab: unknown option '%s' (variants are NAME:key=value or "
+                "--variant NAME:key=value; try granite ab --help)\n", arg);
+    return EXIT_USAGE;
+}
+
+static int parse_args(int argc, char **argv, ab_config *c)
+{
+    optind = 1;
+    opterr = 0;
+    int opt;
+    while ((opt = getopt_long(argc, argv, ":V:s:n:o:j:O:qh", long_opts, NULL)) != -1) {
+        if (opt == '?' || opt == ':')
+            return bad_option(argc, argv, opt);
+        int rc = one_option(c, opt, optarg);
         if (rc)
             return rc;
     }
-    if (!a->scenario || a->nv < 2) {
-        fprintf(stderr, "granite ab: need a scenario and at least two variants (e.g. --a "
-                "key=value --b key=value; try granite ab --help)\n");
+    for (int k = optind; k < argc; k++) {   /* the scenario, then the variants */
+        int rc = EXIT_OK;
+        if (!c->scenario)
+            c->scenario = argv[k];
+        else
+            rc = add_variant(c, argv[k]);
+        if (rc)
+            return rc;
+    }
+    if (!c->scenario || c->nv < 2) {
+        fprintf(stderr, "granite ab: need a scenario and at least two variants (e.g. "
+                "a:contact.rolling.mu_r=0 b:contact.rolling.mu_r=0.2; try granite ab "
+                "--help)\n");
         return EXIT_USAGE;
     }
     return EXIT_OK;
 }
 
-/* ---- observables ----------------------------------------------------------------------- */
+/* ---- validation ------------------------------------------------------------------------ */
 
-/* translational kinetic energy history, sampled by the step hook */
-typedef struct settle_track {
-    double threshold;     /* J per particle */
-    double since;         /* start of the current stretch below the threshold; NaN: above */
-    long calls;
-} settle_track;
-
-static void track_sample(settle_track *st, const gr_sim *sim)
+void ab_sets(const ab_config *c, const ab_variant *v, const char **sets, int *n)
 {
-    size_t n = gr_sim_count(sim);
-    double ke = n ? gr_observe_translational_ke(sim) / (double)n : 0.0;
-    if (ke >= st->threshold)
-        st->since = NAN;
-    else if (isnan(st->since))
-        st->since = gr_sim_time(sim);
+    *n = 0;
+    for (int k = 0; k < c->ncommon; k++)
+        sets[(*n)++] = c->common[k];
+    if (c->sample_set[0])
+        sets[(*n)++] = c->sample_set;
+    for (int k = 0; v && k < v->nsets; k++)
+        sets[(*n)++] = v->sets[k];
 }
 
-static void on_step(const gr_sim *sim, void *user)
-{
-    settle_track *st = user;
-    if (++st->calls % KE_EVERY == 0)
-        track_sample(st, sim);
-}
-
-static double default_threshold(const gr_sim *sim)
-{
-    return SETTLE_FRACTION * gr_observe_settle_scale(sim, STD_GRAVITY);
-}
-
-static void collect(const gr_sim *sim, const settle_track *st, int up, ab_obs *o)
-{
-    o->n = (double)gr_sim_count(sim);
-    o->time = gr_sim_time(sim);
-    o->steps = (double)gr_sim_steps(sim);
-    o->ke = gr_sim_kinetic_energy(sim);
-    o->contacts = (double)gr_sim_contact_count(sim);
-    o->settle = st->since;
-    o->threshold = st->threshold;
-    o->repose = gr_observe_repose_angle(sim, up);
-    o->nwalls = gr_sim_wall_count(sim);
-    if (o->nwalls > AB_MAX_WALLS)
-        o->nwalls = AB_MAX_WALLS;
-    for (int w = 0; w < o->nwalls; w++) {
-        gr_wall_stats ws;
-        gr_sim_wall_stats(sim, w, &ws);
-        snprintf(o->wall_name[w], sizeof o->wall_name[w], "%s", ws.name ? ws.name : "?");
-        o->wall_fn[w] = ws.fn;
-        o->wall_ft[w] = ws.ft;
-        o->wall_contacts[w] = ws.contacts;
-    }
-}
-
-/* ---- running --------------------------------------------------------------------------- */
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int fail_into(ab_obs *o, const gr_diag *d)
-{
-    snprintf(o->error, sizeof o->error, "%s", d->msg[0] ? d->msg : "unknown error");
-    o->rc = cli_exit_code(d->status ? d->status : GR_ERR_INVALID);
-    return o->rc;
-}
-
-static int run_variant(const ab_args *a, const variant *v, gr_registry *reg, ab_obs *o)
-{
-    o->n = o->time = o->steps = o->wall_s = o->ke = o->contacts = NAN;
-    o->settle = o->repose = o->threshold = NAN;
-    const char *sets[2 * AB_MAX_SETS];
-    int n = 0;
-    for (int k = 0; k < a->ncommon; k++)
-        sets[n++] = a->common[k];
-    for (int k = 0; k < v->nsets; k++)
-        sets[n++] = v->sets[k];
-    char dir[4096];
-    snprintf(dir, sizeof dir, "%s/%s", a->out_dir, v->name);
-    settle_track st = {.since = NAN};
-    gr_run_options opt = {.out_dir = dir, .force = a->force, .on_step = on_step, .user = &st,
-                          .progress = a->quiet ? 0 : isatty(2) ? 2 : 0};
-    cli_options(&opt);
-    gr_diag d = {0};
-    gr_scenario *sc = NULL;
-    gr_run *run = NULL;
-    if (gr_scenario_load(a->scenario, NULL, sets, n, &sc, &d) ||
-        gr_run_create(sc, reg, &opt, &run, &d)) {
-        gr_scenario_free(sc);
-        return fail_into(o, &d);
-    }
-    gr_sim *sim = gr_run_sim(run);
-    st.threshold = a->settle_ke > 0 ? a->settle_ke : default_threshold(sim);
-    track_sample(&st, sim);
-    double t0 = now();
-    int rc = gr_run_execute(run, &d);
-    o->wall_s = now() - t0;
-    track_sample(&st, sim);
-    if (rc) {   /* the state of a failed run is not an observable: time and size only */
-        fail_into(o, &d);
-        o->n = (double)gr_sim_count(sim);
-        o->time = gr_sim_time(sim);
-        o->steps = (double)gr_sim_steps(sim);
-    } else {
-        collect(sim, &st, a->up, o);
-    }
-    gr_run_destroy(run);
-    gr_scenario_free(sc);
-    return o->rc;
-}
-
-/* ---- the table ------------------------------------------------------------------------- */
-
-typedef struct row {
-    char label[96];
-    const char *unit;
-    double val[AB_MAX_VARIANTS];
-} row;
-
-#define MAX_ROWS (9 + 3 * AB_MAX_WALLS)
-
-static void set_row(row *r, const char *label, const char *unit, const ab_obs *o, int nv,
-                    size_t offset)
-{
-    snprintf(r->label, sizeof r->label, "%s", label);
-    r->unit = unit;
-    for (int k = 0; k < nv; k++)
-        r->val[k] = *(const double *)((const char *)&o[k] + offset);
-}
-
-/* the value of wall `name` in each variant (walls are matched by name) */
-static void wall_row(row *r, const char *label, const char *unit, const ab_obs *o, int nv,
-                     const char *name, int which)
-{
-    snprintf(r->label, sizeof r->label, "wall %s %s", name, label);
-    r->unit = unit;
-    for (int k = 0; k < nv; k++) {
-        r->val[k] = NAN;
-        for (int w = 0; w < o[k].nwalls; w++)
-            if (!strcmp(o[k].wall_name[w], name))
-                r->val[k] = which == 0 ? o[k].wall_contacts[w]
-                            : which == 1 ? o[k].wall_fn[w] : o[k].wall_ft[w];
-    }
-}
-
-static int build_rows(const ab_obs *o, int nv, row *rows)
-{
-    int n = 0;
-    set_row(&rows[n++], "particles", "1", o, nv, offsetof(ab_obs, n));
-    set_row(&rows[n++], "simulated time", "s", o, nv, offsetof(ab_obs, time));
-    set_row(&rows[n++], "steps", "1", o, nv, offsetof(ab_obs, steps));
-    set_row(&rows[n++], "wall-clock run time", "s", o, nv, offsetof(ab_obs, wall_s));
-    set_row(&rows[n++], "final kinetic energy", "J", o, nv, offsetof(ab_obs, ke));
-    set_row(&rows[n++], "particle contacts", "1", o, nv, offsetof(ab_obs, contacts));
-    set_row(&rows[n++], "settle threshold (translational KE per particle)", "J", o, nv,
-            offsetof(ab_obs, threshold));
-    set_row(&rows[n++], "settle time", "s", o, nv, offsetof(ab_obs, settle));
-    set_row(&rows[n++], "angle of repose", "deg", o, nv, offsetof(ab_obs, repose));
-    int ref = 0;   /* walls of the first variant that ran */
-    while (ref < nv - 1 && o[ref].nwalls == 0)
-        ref++;
-    for (int w = 0; w < o[ref].nwalls; w++) {
-        wall_row(&rows[n++], "contacts", "1", o, nv, o[ref].wall_name[w], 0);
-        wall_row(&rows[n++], "normal force sum", "N", o, nv, o[ref].wall_name[w], 1);
-        wall_row(&rows[n++], "tangential force sum", "N", o, nv, o[ref].wall_name[w], 2);
-    }
-    return n;
-}
-
-static void fmt_val(char *buf, size_t n, double x)
-{
-    if (isnan(x))
-        snprintf(buf, n, "-");
-    else
-        snprintf(buf, n, "%.6g", x);
-}
-
-static void fmt_diff(char *buf, size_t n, double x, double ref)
-{
-    if (isnan(x) || isnan(ref))
-        snprintf(buf, n, "-");
-    else if (ref != 0)
-        snprintf(buf, n, "%+.4g (%+.3g%%)", x - ref, 100.0 * (x - ref) / fabs(ref));
-    else
-        snprintf(buf, n, "%+.4g", x - ref);
-}
-
-static void write_md(FILE *f, const ab_args *a, const ab_obs *o, const row *rows, int nrows)
-{
-    fprintf(f, "# granite ab: %s\n\n", a->scenario);
-    for (int k = 0; k < a->ncommon; k++)
-        fprintf(f, "all variants: `%s`\n", a->common[k]);
-    for (int k = 0; k < a->nv; k++) {
-        fprintf(f, "- **%s**:", a->v[k].name);
-        for (int s = 0; s < a->v[k].nsets; s++)
-            fprintf(f, " `%s`", a->v[k].sets[s]);
-        if (!a->v[k].nsets)
-            fprintf(f, " (scenario as is)");
-        if (o[k].rc)
-            fprintf(f, " — **failed** (exit %d): %s", o[k].rc, o[k].error);
-        fprintf(f, "\n");
-    }
-    fprintf(f, "\n| observable | unit |");
-    for (int k = 0; k < a->nv; k++)
-        fprintf(f, " %s |", a->v[k].name);
-    for (int k = 1; k < a->nv; k++)
-        fprintf(f, " %s - %s |", a->v[k].name, a->v[0].name);
-    fprintf(f, "\n|---|---|");
-    for (int k = 0; k < 2 * a->nv - 1; k++)
-        fprintf(f, "---:|");
-    fprintf(f, "\n");
-    for (int r = 0; r < nrows; r++) {
-        char buf[64];
-        fprintf(f, "| %s | %s |", rows[r].label, rows[r].unit);
-        for (int k = 0; k < a->nv; k++) {
-            fmt_val(buf, sizeof buf, rows[r].val[k]);
-            fprintf(f, " %s |", buf);
-        }
-        for (int k = 1; k < a->nv; k++) {
-            fmt_diff(buf, sizeof buf, rows[r].val[k], rows[r].val[0]);
-            fprintf(f, " %s |", buf);
-        }
-        fprintf(f, "\n");
-    }
-}
-
-static void csv_num(FILE *f, double x)
-{
-    if (isnan(x))
-        fprintf(f, ",");
-    else
-        fprintf(f, ",%.9g", x);
-}
-
-static void write_csv(FILE *f, const ab_args *a, const row *rows, int nrows)
-{
-    fprintf(f, "observable,unit");
-    for (int k = 0; k < a->nv; k++)
-        fprintf(f, ",%s", a->v[k].name);
-    for (int k = 1; k < a->nv; k++)
-        fprintf(f, ",%s-%s", a->v[k].name, a->v[0].name);
-    for (int k = 1; k < a->nv; k++)
-        fprintf(f, ",%s/%s-1", a->v[k].name, a->v[0].name);
-    fprintf(f, "\n");
-    for (int r = 0; r < nrows; r++) {
-        const double *v = rows[r].val;
-        fprintf(f, "\"%s\",%s", rows[r].label, rows[r].unit);   /* a wall name may hold a comma */
-        for (int k = 0; k < a->nv; k++)
-            csv_num(f, v[k]);
-        for (int k = 1; k < a->nv; k++)
-            csv_num(f, v[k] - v[0]);
-        for (int k = 1; k < a->nv; k++)
-            csv_num(f, v[0] != 0 ? (v[k] - v[0]) / fabs(v[0]) : NAN);
-        fprintf(f, "\n");
-    }
-}
-
-static int mkdir_p(const char *dir)
+int ab_mkdir_p(const char *dir)
 {
     char buf[4096];
     snprintf(buf, sizeof buf, "%s", dir);
@@ -493,33 +274,166 @@ static int mkdir_p(const char *dir)
     return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
 }
 
-static int write_tables(const ab_args *a, const ab_obs *o)
+/* builds the run of variant v (NULL: the base scenario) to check it; prints the error */
+static int try_build(const ab_config *c, gr_registry *reg, const ab_variant *v,
+                     gr_scenario **sc, gr_run **run)
 {
-    static row rows[MAX_ROWS];
-    int nrows = build_rows(o, a->nv, rows);
-    write_md(stdout, a, o, rows, nrows);
-    if (mkdir_p(a->out_dir)) {
-        fprintf(stderr, "granite ab: cannot create %s: %s\n", a->out_dir, strerror(errno));
+    const char *sets[2 * AB_MAX_SETS + 1];
+    int n;
+    ab_sets(c, v, sets, &n);
+    gr_run_options opt = {.force = c->force, .threads = 1, .log = stderr};
+    cli_options(&opt);
+    opt.cache_dir = NULL;
+    gr_diag d = {0};
+    *run = NULL;
+    if (gr_scenario_load(c->scenario, NULL, sets, n, sc, &d) ||
+        gr_run_create(*sc, reg, &opt, run, &d)) {
+        fprintf(stderr, "granite ab: %s%s: error: %s\n", v ? "variant " : "base scenario",
+                v ? v->name : "", d.msg[0] ? d.msg : "unknown error");
+        gr_scenario_free(*sc);
+        *sc = NULL;
+        return cli_exit_code(d.status ? d.status : GR_ERR_INVALID);
+    }
+    return EXIT_OK;
+}
+
+/* what the shared packing is made of: the scene, not the laws. A key under contact, output,
+ * title or study, or in a stage after the packing, leaves it as it is; any other changes it.
+ * Without a packing stage the runs start from the generators' placement, which only the
+ * particles group and the dimension change. */
+static int changes_packing(const ab_config *c, const gr_run *base, const char *kv)
+{
+    char key[512];
+    snprintf(key, sizeof key, "%.*s", (int)strcspn(kv, "="), kv);
+    char *dot = strchr(key, '.');
+    char *rest = dot ? dot + 1 : NULL;
+    if (dot)
+        *dot = 0;
+    if (!strcmp(key, "contact") || !strcmp(key, "output") || !strcmp(key, "title") ||
+        !strcmp(key, "study"))
+        return 0;
+    if (c->packing_stage < 0)
+        return !strcmp(key, "particles") || !strcmp(key, "dimension");
+    if (strcmp(key, "stages") || !rest)
+        return 1;
+    rest[strcspn(rest, ".")] = 0;
+    int stage = -1;
+    if (rest[0] == '[')
+        stage = atoi(rest + 1);
+    for (int k = 0; k < c->nstages && stage < 0; k++)
+        if (!strcmp(gr_run_stage_name(base, k), rest))
+            stage = k;
+    return stage < 0 || stage <= c->packing_stage;
+}
+
+static void classify(ab_config *c, const gr_run *base, ab_variant *v)
+{
+    if (c->pack_per_variant) {
+        v->own_packing = 1;
+        snprintf(v->why, sizeof v->why, "own packing (--pack-per-variant)");
+        return;
+    }
+    for (int k = 0; k < v->nsets; k++)
+        if (changes_packing(c, base, v->sets[k])) {
+            v->own_packing = 1;
+            snprintf(v->why, sizeof v->why, "own packing: `%.*s` changes what the %s "
+                     "depends on", (int)strcspn(v->sets[k], "="), v->sets[k],
+                     c->packing_stage >= 0 ? "packing" : "initial placement");
+            return;
+        }
+    snprintf(v->why, sizeof v->why, c->packing_stage >= 0 ? "shared packing" :
+             "shared initial placement");
+}
+
+static int same_stages(const ab_config *c, const gr_run *run, const ab_variant *v)
+{
+    if (gr_run_stage_count(run) != c->nstages) {
+        fprintf(stderr, "granite ab: variant %s has %d stages, the base scenario %d\n", v->name,
+                gr_run_stage_count(run), c->nstages);
+        return EXIT_INPUT;
+    }
+    return EXIT_OK;
+}
+
+static void read_scene(ab_config *c, gr_run *base)
+{
+    gr_sim *sim = gr_run_sim(base);
+    c->nstages = gr_run_stage_count(base);
+    c->packing_stage = gr_run_packing_stage(base);
+    snprintf(c->stage_name[0], sizeof c->stage_name[0], "%s",
+             c->packing_stage >= 0 ? gr_run_stage_name(base, c->packing_stage) : "");
+    snprintf(c->stage_name[1], sizeof c->stage_name[1], "%s",
+             gr_run_stage_name(base, c->nstages - 1));
+    c->last_duration = gr_run_stage_duration(base, c->nstages - 1);
+    c->dim = gr_sim_dim(sim);
+    c->nwalls = gr_sim_wall_count(sim) < AB_MAX_WALLS ? gr_sim_wall_count(sim) : AB_MAX_WALLS;
+    for (int w = 0; w < c->nwalls; w++) {
+        gr_wall_stats ws;
+        gr_sim_wall_stats(sim, w, &ws);
+        snprintf(c->wall[w], sizeof c->wall[w], "%s", ws.name ? ws.name : "?");
+    }
+}
+
+/* FNV-1a of the scenario file, so a comparison is not continued over an edited scene */
+static int hash_scenario(ab_config *c)
+{
+    FILE *f = fopen(c->scenario, "rb");
+    if (!f) {
+        fprintf(stderr, "granite ab: cannot read %s: %s\n", c->scenario, strerror(errno));
         return EXIT_IO;
     }
-    char path[4200];
-    const char *names[2] = {"ab.md", "ab.csv"};
-    for (int k = 0; k < 2; k++) {
-        snprintf(path, sizeof path, "%s/%s", a->out_dir, names[k]);
-        FILE *f = fopen(path, "w");
-        if (!f) {
-            fprintf(stderr, "granite ab: cannot write %s: %s\n", path, strerror(errno));
-            return EXIT_IO;
+    unsigned char buf[65536];
+    size_t n;
+    c->scenario_hash = ab_hash(0, NULL, 0);
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        c->scenario_hash = ab_hash(c->scenario_hash, buf, n);
+    fclose(f);
+    if (!realpath(c->scenario, c->scenario_abs))
+        snprintf(c->scenario_abs, sizeof c->scenario_abs, "%s", c->scenario);
+    return EXIT_OK;
+}
+
+static int validate(ab_config *c, gr_registry *reg)
+{
+    int rc = hash_scenario(c);
+    gr_scenario *sc = NULL;
+    gr_run *base = NULL;
+    if (rc || (rc = try_build(c, reg, NULL, &sc, &base)))
+        return rc;
+    read_scene(c, base);
+    if (c->last_duration > 0)   /* before the variants are built: they are run with it */
+        snprintf(c->sample_set, sizeof c->sample_set, "output.every=%.17g",
+                 c->last_duration / c->samples);
+    for (int k = 0; k < c->nv && !rc; k++) {
+        gr_scenario *vs = NULL;
+        gr_run *vr = NULL;
+        rc = try_build(c, reg, &c->v[k], &vs, &vr);
+        if (!rc) {
+            classify(c, base, &c->v[k]);
+            rc = same_stages(c, vr, &c->v[k]);
         }
-        if (k == 0)
-            write_md(f, a, o, rows, nrows);
-        else
-            write_csv(f, a, rows, nrows);
-        if (fclose(f)) {
-            fprintf(stderr, "granite ab: error writing %s\n", path);
-            return EXIT_IO;
-        }
+        gr_run_destroy(vr);
+        gr_scenario_free(vs);
     }
+    gr_run_destroy(base);
+    gr_scenario_free(sc);
+    return rc ? rc : ab_check_specs(c);
+}
+
+/* ---- the command ------------------------------------------------------------------------ */
+
+static int default_jobs(int threads)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    long jobs = (cores > 0 ? cores : 1) / threads;
+    return jobs < 1 ? 1 : (int)jobs;
+}
+
+static int first_failure(const ab_config *c, const ab_result *res)
+{
+    for (int k = 0; k < c->nv * c->seeds; k++)
+        if (res[k].rc)
+            return res[k].rc;
     return EXIT_OK;
 }
 
@@ -530,33 +444,53 @@ int cmd_ab(int argc, char **argv)
             ab_usage(stdout);
             return EXIT_OK;
         }
-    static ab_args a;
-    static ab_obs o[AB_MAX_VARIANTS];
-    memset(&a, 0, sizeof a);
-    memset(o, 0, sizeof o);
-    a.out_dir = "ab-out";
-    a.up = 1;
-    int rc = parse_ab_args(argc, argv, &a);
+    static ab_config c;
+    memset(&c, 0, sizeof c);
+    c.out_dir = "ab-out";
+    c.seeds = 1;
+    c.threads = 1;
+    c.samples = 400;
+    c.steady_from = 0.25;
+    c.up = 1;
+    int rc = parse_args(argc, argv, &c);
     if (rc)
         return rc;
+    c.jobs = c.jobs ? c.jobs : default_jobs(c.threads);
     gr_diag d = {0};
     gr_registry *reg = NULL;
     if (gr_registry_open(NULL, &reg, &d))
         return cli_fail(&d);
-    int first_fail = EXIT_OK;
-    for (int k = 0; k < a.nv; k++) {
-        if (!a.quiet)
-            fprintf(stderr, "granite ab: variant %s (%d of %d)\n", a.v[k].name, k + 1, a.nv);
-        rc = run_variant(&a, &a.v[k], reg, &o[k]);
-        if (rc) {
-            fprintf(stderr, "granite ab: variant %s: error: %s\n", a.v[k].name, o[k].error);
-            first_fail = first_fail ? first_fail : rc;
-        } else if (!a.quiet) {
-            fprintf(stderr, "granite ab: variant %s: t = %g s in %.2f s\n", a.v[k].name,
-                    o[k].time, o[k].wall_s);
-        }
+    cli_report_problems(reg);
+    if (c.observe && !strcmp(c.observe, "list")) {
+        c.observe = NULL;
+        rc = validate(&c, reg);
+        if (!rc)
+            ab_list_observables(&c, stdout);
+        gr_registry_close(reg);
+        return rc;
     }
+    ab_result *res = calloc((size_t)c.nv * (size_t)c.seeds, sizeof *res);
+    ab_result *packs = calloc((size_t)c.seeds, sizeof *packs);
+    if (!res || !packs) {
+        free(res);
+        free(packs);
+        gr_registry_close(reg);
+        fprintf(stderr, "granite ab: out of memory\n");
+        return EXIT_NOMEM;
+    }
+    rc = validate(&c, reg);
+    if (!rc && ab_mkdir_p(c.out_dir)) {
+        fprintf(stderr, "granite ab: cannot create %s: %s\n", c.out_dir, strerror(errno));
+        rc = EXIT_IO;
+    }
+    if (!rc)
+        rc = ab_run_jobs(&c, reg, res, packs);
     gr_registry_close(reg);
-    rc = write_tables(&a, o);
-    return first_fail ? first_fail : rc;
+    if (!rc)
+        rc = ab_write_tables(&c, res, packs);
+    if (!rc)
+        rc = first_failure(&c, res);
+    free(res);
+    free(packs);
+    return rc;
 }
