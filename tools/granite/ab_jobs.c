@@ -24,6 +24,9 @@
 
 enum { TODO, RUNNING, DONE, FAILED };
 
+/* in every key: raised when what a job computes changes, so older results are run again */
+#define AB_RESULTS_VERSION "ab-results 1"
+
 typedef struct job {
     int pack;                    /* a packing, else a run */
     int variant, seed, dep;      /* dep: the packing job a run waits for, -1 none */
@@ -64,7 +67,7 @@ static uint64_t hash_str(uint64_t h, const char *s)
 static uint64_t packing_key(const ab_config *c, int seed)
 {
     char buf[256];
-    uint64_t h = hash_str(ab_hash(0, NULL, 0), "packing " GRANITE_VERSION);
+    uint64_t h = hash_str(ab_hash(0, NULL, 0), "packing " GRANITE_VERSION AB_RESULTS_VERSION);
     h = ab_hash(h, &c->scenario_hash, sizeof c->scenario_hash);
     for (int k = 0; k < c->ncommon; k++)
         h = hash_str(h, c->common[k]);

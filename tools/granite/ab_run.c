@@ -523,8 +523,13 @@ int ab_job_pack(const ab_config *c, gr_registry *reg, int seed, const char *mark
     gr_scenario *sc;
     gr_run *run;
     double t0 = now();
-    if (pack(c, reg, seed, log, &sc, &run, &d))
+    if (pack(c, reg, seed, log, &sc, &run, &d)) {
         fail(&r, &d);
+    } else {
+        double wall;
+        gr_run_loop_time(run, &wall, &r.cpu_s, &r.psteps);
+        r.steps = (double)gr_sim_steps(gr_run_sim(run));
+    }
     r.wall_s = now() - t0;
     close_run(sc, run);
     if (log != stderr)

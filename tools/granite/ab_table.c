@@ -333,9 +333,13 @@ static void write_cost(FILE *f, const table *t)
     fprintf(f, "job,variant,seed,wall_s,cpu_s,steps,particle_steps,start_s\n");
     for (int k = 0; k < c->seeds; k++)
         if (t->packs[k].done) {
+            const ab_result *r = &t->packs[k];
             fprintf(f, "packing,,%d", k);
-            csv_num(f, t->packs[k].wall_s);
-            fprintf(f, ",,,,\n");
+            csv_num(f, r->wall_s);
+            csv_num(f, r->cpu_s);
+            csv_num(f, r->steps);
+            csv_num(f, r->psteps);
+            fprintf(f, ",\n");
         }
     for (int v = 0; v < c->nv; v++)
         for (int k = 0; k < c->seeds; k++) {

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# How the 95 % interval on sigma_n(CD) / sigma_n(AB) narrows with the number of seeds, and
+# what a seed costs (docs/accuracy.md, "How many seeds"): granite ab on the fast preset
+# (studies/belt_vortex/scenarios/belt_vortex.cfg: E = 1e7 Pa, about 21 000 grains, 8 s of
+# belt loading), psi = 0 (mu_r = 0) against psi = 20 deg (mu_r = 0.364, the file's), with
+# N = 1, 3, 5 and 10 seeds in one output folder. granite ab keeps every finished run there,
+# so each N reuses the smaller one's runs and the whole costs ten seeds (ten packings and
+# twenty runs, one thread each, two at a time on two cores). The same folder also gives the
+# belt-box table of docs/rolling.md (bench/ab/belt_psi.sh prints it from N = 5).
+#
+#   bench/ab/seeds.sh                       # about 30 CPU-minutes
+#   SEEDS="1 3" LOADING=2 bench/ab/seeds.sh # shorter: two seeds' worth, 2 s of loading
+#
+# WORK (default build/bench-ab-seeds) is kept: running the script again continues where it
+# stopped, and a finished one just prints again. LOADING (s) shortens the loading stage.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+granite=${GRANITE:-$root/build/granite}
+seeds=${SEEDS:-1 3 5 10}
+work=${WORK:-$root/build/bench-ab-seeds}
+scene=$root/studies/belt_vortex/scenarios/belt_vortex.cfg
+extra=()
+if [ -n "${LOADING:-}" ]; then extra+=(--set "stages.loading.duration=$LOADING"); fi
+mkdir -p "$work"
+for n in $seeds; do
+    echo "bench/ab/seeds.sh: $n seed(s) in $work/ab" >&2
+    "$granite" ab "$scene" psi0:contact.rolling.mu_r=0 psi20:contact.rolling.mu_r=0.364 \
+        --seeds "$n" -o "$work/ab" "${extra[@]}" \
+        --observe particles,sigma_n,ratios,floor_share,flow > /dev/null
+    cp "$work/ab/ab.csv" "$work/ab-$n.csv"
+    cp "$work/ab/ab.md" "$work/ab-$n.md"
+    cp "$work/ab/ab.png" "$work/ab-$n.png"
+done
+cp "$work/ab/cost.csv" "$work/cost.csv"
+python3 "$here/seeds_summary.py" "$work" $seeds
