@@ -8,11 +8,14 @@
 # twenty runs, one thread each, two at a time on two cores). The same folder also gives the
 # belt-box table of docs/rolling.md (bench/ab/belt_psi.sh prints it from N = 5).
 #
-#   bench/ab/seeds.sh                       # about 30 CPU-minutes
-#   SEEDS="1 3" LOADING=2 bench/ab/seeds.sh # shorter: two seeds' worth, 2 s of loading
+#   bench/ab/seeds.sh                        # about 30 CPU-minutes
+#   LOADING=3 STEADY=0.4 bench/ab/seeds.sh   # what docs/accuracy.md quotes: 3 s of loading,
+#                                            # the window from 1.2 s on (about 20 CPU-min)
+#   SEEDS="1 3" bench/ab/seeds.sh            # the first three seeds only
 #
 # WORK (default build/bench-ab-seeds) is kept: running the script again continues where it
-# stopped, and a finished one just prints again. LOADING (s) shortens the loading stage.
+# stopped, and a finished one just prints again. LOADING (s) shortens the loading stage,
+# STEADY sets granite ab's --steady-from (the share of the stage before the window).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -22,6 +25,7 @@ work=${WORK:-$root/build/bench-ab-seeds}
 scene=$root/studies/belt_vortex/scenarios/belt_vortex.cfg
 extra=()
 if [ -n "${LOADING:-}" ]; then extra+=(--set "stages.loading.duration=$LOADING"); fi
+if [ -n "${STEADY:-}" ]; then extra+=(--steady-from "$STEADY"); fi
 mkdir -p "$work"
 for n in $seeds; do
     echo "bench/ab/seeds.sh: $n seed(s) in $work/ab" >&2
