@@ -138,13 +138,13 @@ static gr_state_info engine_info(const header *h)
                            .dt = h->dt, .step = h->step, .builds = h->builds};
 }
 
-/* Streams the checkpoint into path.tmp, then fsync and rename: a crash at any moment leaves
- * the previous checkpoint or the new one, never a mixture. */
+/* Streams the checkpoint into path.tmp.PID, then fsync and rename: a crash at any moment
+ * leaves the previous checkpoint or the new one, never a mixture. */
 int gr_checkpoint_write(const gr_sim *sim, const gr_ckpt_run *run, const char *path,
                         gr_diag *d)
 {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    char tmp[4200];   /* the writer's own: processes sharing a packing cache may race */
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     buf b = {.fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644), .sum = FNV_BASIS};
     if (b.fd < 0)
         return gr_diag_set(d, GR_ERR_IO, "cannot write checkpoint %s: %s", tmp, strerror(errno));
