@@ -67,6 +67,7 @@ gr_require_lib(GSL gsl/gsl_errno.h gsl libgsl-dev)
 gr_require_lib(GSLCBLAS gsl/gsl_cblas.h gslcblas libgsl-dev)
 gr_require_lib(CONFIG libconfig.h config libconfig-dev)
 gr_require_lib(CAIRO cairo/cairo.h cairo libcairo2-dev)
+gr_require_lib(ZLIB zlib.h z zlib1g-dev)
 find_library(MATH_LIB m)
 
 set(GR_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/plugins)

@@ -4,9 +4,9 @@
 # a static library with every symbol, for the white-box fuzz harnesses.
 set(GR_LIB_SOURCES
   engine/chain.c engine/diag.c engine/guards.c engine/neighbor.c engine/pairs.c
-  engine/particles.c engine/sim.c engine/state.c engine/step.c engine/threads.c engine/walls.c
+  engine/contacts.c engine/particles.c engine/sim.c engine/state.c engine/step.c engine/threads.c engine/walls.c
   host/chain.c host/instance.c host/params.c host/registry.c
-  io/cache.c io/checkpoint.c io/vtk.c io/walls_csv.c
+  io/cache.c io/checkpoint.c io/paraview.c io/vtk.c io/walls_csv.c
   observe/flow.c observe/heap.c observe/series.c
   scene/build.c scene/cache.c scene/generate.c scene/run.c scene/scenario.c scene/stages.c)
 add_library(granite_objects OBJECT ${GR_LIB_SOURCES})
@@ -14,11 +14,12 @@ set_target_properties(granite_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden)
 target_include_directories(granite_objects PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${LTDL_INCLUDE} ${GSL_INCLUDE} ${CONFIG_INCLUDE})
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${LTDL_INCLUDE} ${GSL_INCLUDE} ${CONFIG_INCLUDE}
+  ${ZLIB_INCLUDE})
 set_source_files_properties(host/registry.c PROPERTIES COMPILE_DEFINITIONS
   "GR_PLUGIN_BUILD_DIR=\"${GR_PLUGIN_BUILD_DIR}\";GR_PLUGIN_INSTALL_DIR=\"${GR_PLUGIN_INSTALL_DIR}\";GR_BUILD_ROOT=\"${CMAKE_BINARY_DIR}\";GR_PLUGIN_REL_LIBDIR=\"${GR_PLUGIN_REL_LIBDIR}\";GR_PLUGIN_REL_BINDIR=\"${GR_PLUGIN_REL_BINDIR}\"")
 find_package(Threads REQUIRED)
-set(GR_LIB_DEPS Threads::Threads ${CONFIG_LIB} ${LTDL_LIB} ${GSL_LIB} ${GSLCBLAS_LIB} ${MATH_LIB}
+set(GR_LIB_DEPS Threads::Threads ${CONFIG_LIB} ${LTDL_LIB} ${GSL_LIB} ${GSLCBLAS_LIB} ${ZLIB_LIB} ${MATH_LIB}
   ${CMAKE_DL_LIBS})
 
 add_library(granite SHARED $<TARGET_OBJECTS:granite_objects>)

@@ -116,6 +116,26 @@ GR_API double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
 GR_API const int32_t *gr_sim_ids(const gr_sim *sim);
 GR_API const int32_t *gr_sim_materials(const gr_sim *sim);
 GR_API int32_t *gr_sim_layers(gr_sim *sim);
+/* Contacts between particles at the last force evaluation. counts: for each particle the
+ * particles it touches (walls not counted), into out (gr_sim_count entries). */
+GR_API void gr_sim_contact_counts(const gr_sim *sim, int32_t *out);
+/* One touching pair: particle indices (gr_sim_ids gives their ids), the normal force
+ * magnitude on i along the line of centres (N, > 0 repulsive; damping included) and the
+ * magnitude of the tangential force (N). */
+typedef struct gr_pair_force {
+    int32_t i, j;
+    double fn, ft;
+} gr_pair_force;
+/* on: every force pass from now on records its pairs' forces (off by default: the pass
+ * then does no extra work); a reader switches it on before the steps it will read */
+GR_API void gr_sim_record_pair_forces(gr_sim *sim, int on);
+/* The touching pairs of the current state, sorted by (i, j), in *out (owned by sim, valid
+ * until the next step or change of the particles) and *n. *recorded (may be NULL): 1 when
+ * the forces are those the last force pass applied; 0 when that pass was not recorded (a
+ * state loaded from a checkpoint or the packing cache, recording off), and then the pairs
+ * come from the neighbour list with fn and ft NaN. Fails only for want of memory. */
+GR_API int gr_sim_pair_forces(gr_sim *sim, const gr_pair_force **out, size_t *n,
+                              int *recorded, gr_diag *d);
 GR_API double gr_sim_kinetic_energy(const gr_sim *sim);
 GR_API double gr_sim_potential_energy(const gr_sim *sim);   /* gravity only */
 GR_API size_t gr_sim_contact_count(const gr_sim *sim);

@@ -84,6 +84,16 @@ typedef struct gr_wall {
     double *cx[3], *cr;        /* the candidates' positions and radii, gathered each step */
 } gr_wall;
 
+/* ---- pair forces recorded for an output (contacts.c) ---------------------------------- */
+/* One worker's touching pairs of a force pass, by particle id (a reorder between the pass
+ * and the reader does not stale them), with the normal force and the tangential force's
+ * magnitude. Filled only while recording is on: the pass then costs one test a batch. */
+typedef struct gr_pair_rec {
+    int32_t *id_i, *id_j;
+    double *fn, *ft;
+    size_t n, cap;
+} gr_pair_rec;
+
 /* ---- the simulation ------------------------------------------------------------------- */
 typedef struct gr_batch_buf {
     gr_contact_batch b;
@@ -97,6 +107,7 @@ typedef struct gr_batch_buf {
     int wall;                  /* -1 for particle pairs */
     double cp[3][GR_BATCH];    /* wall contact point, for heights and torques */
     double tan_[3][GR_BATCH];
+    gr_pair_rec *rec;          /* where the pair pass records its forces; NULL: it does not */
 } gr_batch_buf;
 
 typedef struct gr_pool gr_pool;
@@ -162,9 +173,22 @@ struct gr_sim {
     /* left pending by gr_contact_forces(defer): the parallel reduction, a kick by pend_h */
     bool pend_reduce, pend_kick;
     double pend_h;
+    /* pair forces for outputs (contacts.c): recorded by the force passes while rec_on, one
+     * record a worker; rec_pass is the pass they belong to (force_pass counts every pass),
+     * pairs the merged list gr_sim_pair_forces gave for pairs_pass */
+    bool rec_on;
+    gr_pair_rec rec[GR_MAX_THREADS];
+    unsigned long force_pass, rec_pass, pairs_pass;
+    gr_pair_force *pairs;
+    size_t npairs_out, cap_pairs_out;
 };
 
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
+/* contacts.c: a force pass opens the workers' records (when recording) and closes them */
+void gr_pair_rec_open(gr_sim *sim);
+void gr_pair_rec_close(gr_sim *sim, int rc);
+int gr_pair_rec_add(gr_pair_rec *r, const gr_sim *sim, const gr_batch_buf *bb, size_t n);
+void gr_pair_rec_free(gr_sim *sim);
 /* the particles changed wholesale (removal, a loaded state, a stage's wall parameters):
  * fixed walls find their candidates again before the next contacts, and the workers'
  * chunks and wall sums are set up again (pairs.c) */

@@ -246,6 +246,9 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
     int rc = gr_batch_run(sim, bb, &sim->chain, n, d);
     if (rc)
         return rc;
+    if (bb->rec && gr_pair_rec_add(bb->rec, sim, bb, n))   /* an output reads this pass */
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory recording %zu pair forces",
+                           bb->rec->n + n);
     if (sim->dim == 2)
         apply_pairs2(bb, n, sim->p.rot, o);
     else
@@ -743,6 +746,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
 int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
 {
     int rc;   /* nothing is pending here: advance() or gr_sim_compute_forces() settled it */
+    gr_pair_rec_open(sim);
     if (sim->pool && sim->nb.npairs > 4096) {
         rc = pairs_parallel(sim, d);
     } else {
@@ -753,6 +757,7 @@ int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
         if (!rc && sim->nwalls)
             rc = gr_walls_compute(sim, d);
     }
+    gr_pair_rec_close(sim, rc);
     if (rc) {
         sim->pend_reduce = false;
         return rc;

@@ -174,6 +174,7 @@ void gr_sim_destroy(gr_sim *sim)
     gr_chain_release(&sim->chain, NULL);
     gr_neigh_free(&sim->nb);
     gr_particles_free(&sim->p);
+    gr_pair_rec_free(sim);
     if (sim->bb)
         free(sim->bb->hist);
     free(sim->bb);

@@ -4,6 +4,7 @@
 #ifndef GR_IO_H
 #define GR_IO_H
 
+#include <stdbool.h>
 #include <stdio.h>
 
 #include "engine/sim.h"
@@ -19,20 +20,33 @@ int gr_walls_csv_open(const char *path, long resume_bytes, gr_walls_csv **out, g
 int gr_walls_csv_write(gr_walls_csv *c, const gr_sim *sim, const char *stage, gr_diag *d);
 long gr_walls_csv_bytes(const gr_walls_csv *c);
 void gr_walls_csv_close(gr_walls_csv *c);
+/* walls.json: the sidecar saying what walls.csv's columns are (units, meaning), its time
+ * base, the walls and their measure lengths; scenario names the run's scenario */
+int gr_walls_meta_write(const char *path, const gr_sim *sim, const char *scenario,
+                        gr_diag *d);
 
-/* ---- VTK: particles_NNNNN.vtu, one per frame, indexed by particles.pvd ---------------- */
+/* ---- VTK: particles_NNNNN.vtp and contacts_NNNNN.vtp per frame, their .pvd ---------- */
+enum { GR_VTK_BINARY, GR_VTK_ASCII };   /* binary: appended, zlib-compressed */
 typedef struct gr_frames {
     char *dir;
     int n;                     /* frames written */
     double *time;              /* their times, for the .pvd */
+    int format;                /* GR_VTK_BINARY or GR_VTK_ASCII */
+    bool contacts;             /* a contact network with each frame */
 } gr_frames;
 int gr_frames_init(gr_frames *fr, const char *dir, gr_diag *d);
 /* the .pvd of the frames so far (a resumed run's, restored from its checkpoint) */
 int gr_frames_write_index(const gr_frames *fr, gr_diag *d);
-int gr_frames_write(gr_frames *fr, const gr_sim *sim, gr_diag *d);
+int gr_frames_write(gr_frames *fr, gr_sim *sim, gr_diag *d);
 void gr_frames_free(gr_frames *fr);
-/* one snapshot of the particles */
-int gr_vtk_write(const gr_sim *sim, const char *path, gr_diag *d);
+/* one snapshot of the particles: points with vertex cells and their arrays */
+int gr_vtk_write(gr_sim *sim, const char *path, int format, gr_diag *d);
+/* the touching pairs as lines between centres, with fn and ft per line */
+int gr_vtk_write_contacts(gr_sim *sim, const char *path, int format, gr_diag *d);
+/* the walls (lines in 2D, polygons in 3D) clipped to the particles' box, once a run */
+int gr_vtk_write_walls(const gr_sim *sim, const char *path, int format, gr_diag *d);
+/* open_in_paraview.py: a ParaView script that shows the run (spheres, layers, walls) */
+int gr_paraview_script_write(const char *dir, int dim, bool contacts, gr_diag *d);
 
 /* ---- checkpoints ---------------------------------------------------------------------- */
 /* where a run stood when its state was saved (the stage loop's clocks) */

@@ -323,7 +323,24 @@ static int read_guards(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
     return GR_OK;
 }
 
-/* output = { every; vtk; walls; figures; checkpoint_every; } */
+/* output.vtk_format = "binary" (appended, zlib-compressed: the default) | "ascii" */
+static int read_vtk_format(const gr_scenario *sc, const config_setting_t *o, int *format,
+                           gr_diag *d)
+{
+    char where[600];
+    const config_setting_t *f = o ? config_setting_get_member(o, "vtk_format") : NULL;
+    const char *v = f ? config_setting_get_string(f) : "binary";
+    *format = GR_VTK_BINARY;
+    if (v && !strcmp(v, "ascii"))
+        *format = GR_VTK_ASCII;
+    else if (!v || strcmp(v, "binary"))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: output: 'vtk_format' must be \"binary\" or "
+                           "\"ascii\" (got %s%s%s)", WHERE(f), v ? "\"" : "", v ? v : "a non-string",
+                           v ? "\"" : "");
+    return GR_OK;
+}
+
+/* output = { every; vtk; vtk_format; contacts; walls; figures; checkpoint_every; } */
 static int read_output(gr_run *run, gr_diag *d)
 {
     char where[600];
@@ -340,7 +357,8 @@ static int read_output(gr_run *run, gr_diag *d)
                                "group now (study = { name = \"belt_vortex\"; %s = ...; })",
                                WHERE(c), moved[k], moved[k]);
     }
-    int rc = gr_sc_keys(sc, o, "every,vtk,walls,figures,checkpoint_every", "output", d);
+    int rc = gr_sc_keys(sc, o, "every,vtk,vtk_format,contacts,walls,figures,checkpoint_every",
+                        "output", d);
     if (!rc)
         rc = gr_sc_number(sc, o, "every", 0, 1e300, &every, d);
     if (!rc)
@@ -351,6 +369,12 @@ static int read_output(gr_run *run, gr_diag *d)
         rc = gr_sc_bool(sc, o, "walls", &run->walls_csv, d);
     if (!rc)
         rc = gr_sc_bool(sc, o, "figures", &run->figures, d);
+    run->frames.contacts = run->vtk;
+    if (!rc)
+        rc = gr_sc_bool(sc, o, "contacts", &run->frames.contacts, d);
+    run->frames.contacts &= run->vtk;
+    if (!rc)
+        rc = read_vtk_format(sc, o, &run->frames.format, d);
     run->out_every = every > 0 ? every : INFINITY;
     return rc;
 }

@@ -113,6 +113,16 @@ static int output_now(gr_run *run, gr_diag *d)
     return rc;
 }
 
+/* what a viewer needs once: the walls and the ParaView script */
+static int write_scene_files(gr_run *run, gr_diag *d)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/walls.vtp", run->opt.out_dir);
+    int rc = run->nwalls ? gr_vtk_write_walls(run->sim, path, run->frames.format, d) : GR_OK;
+    return rc ? rc : gr_paraview_script_write(run->opt.out_dir, run->dim,
+                                              run->frames.contacts, d);
+}
+
 /* the output folder, walls.csv and the frame index, once a run starts */
 static int open_outputs(gr_run *run, gr_diag *d)
 {
@@ -126,6 +136,8 @@ static int open_outputs(gr_run *run, gr_diag *d)
     int rc = GR_OK;
     if (run->resumed && run->vtk && run->frames.n > 0)
         rc = gr_frames_write_index(&run->frames, d);
+    if (!rc && run->vtk && !run->resumed)
+        rc = write_scene_files(run, d);
     /* wall totals are summed only for a reader: walls.csv or an observer */
     bool measure = run->walls_csv;
     for (int k = 0; k < run->nobs; k++)
@@ -134,6 +146,9 @@ static int open_outputs(gr_run *run, gr_diag *d)
     if (rc || !run->nwalls || !run->walls_csv)
         return rc;
     char path[4096];
+    snprintf(path, sizeof path, "%s/walls.json", run->opt.out_dir);
+    if ((rc = gr_walls_meta_write(path, run->sim, run->sc->path, d)))
+        return rc;
     snprintf(path, sizeof path, "%s/walls.csv", run->opt.out_dir);
     return gr_walls_csv_open(path, run->resumed ? run->resume_csv : -1, &run->csv, d);
 }
@@ -373,6 +388,28 @@ static bool must_settle(const gr_run *run)
            stage_time_up(run) || ke_test_due(run);
 }
 
+/* The contact network needs the pair forces of the states it writes; the pair pass keeps
+ * them only when told, so it is told for a step after which the loop may write (an output
+ * instant, the stage's end or its energy test), with the clocks that step will have.
+ * Between stages (deletions, the next stage's start) recording stays on. */
+static bool writes_contacts(const gr_run *run)
+{
+    return run->frames.contacts && run->opt.out_dir;
+}
+
+static void record_pairs_for_next_step(gr_run *run)
+{
+    if (!writes_contacts(run))
+        return;
+    const gr_stage *st = &run->stages[run->stage];
+    double dt = gr_sim_dt(run->sim), t = gr_sim_time(run->sim) + dt;
+    bool out = t >= run->next_out - 0.5 * dt;
+    bool end = t - run->stage_t0 >= st->duration - 0.5 * dt;
+    bool ke = st->until_ke > 0 && t - run->stage_t0 >= st->min_time &&
+              (gr_sim_steps(run->sim) + 1) % 200 == 0;
+    gr_sim_record_pair_forces(run->sim, out || end || ke);
+}
+
 static double clock_s(clockid_t id)
 {
     struct timespec ts;
@@ -413,6 +450,7 @@ static int stage_steps(gr_run *run, gr_diag *d)
     int rc = GR_OK;
     while (!rc && !stage_done(run)) {
         run->loop_psteps += (double)gr_sim_count(sim);
+        record_pairs_for_next_step(run);
         rc = gr_sim_step_deferred(sim, d);
         if (!rc && must_settle(run))
             gr_sim_settle(sim);
@@ -427,6 +465,7 @@ static int stage_steps(gr_run *run, gr_diag *d)
         progress(run, &last, &last_step, false);
     }
     gr_sim_settle(sim);   /* the loop may have ended on an error after a deferred step */
+    gr_sim_record_pair_forces(sim, writes_contacts(run));   /* for the stage's end */
     run->loop_wall += now() - loop0;
     run->loop_cpu += clock_s(CLOCK_PROCESS_CPUTIME_ID) - cpu0;
     progress(run, &last, &last_step, true);
@@ -451,6 +490,8 @@ static int run_stage(gr_run *run, gr_diag *d)
 int gr_run_execute(gr_run *run, gr_diag *d)
 {
     run->last_ckpt = run->resumed ? run->last_ckpt : -1;
+    /* the first stage's start evaluates the forces an output reads */
+    gr_sim_record_pair_forces(run->sim, writes_contacts(run));
     int rc = gr_sim_steps(run->sim) == 0 && !run->resumed ? gr_run_cache_load(run, d) : GR_OK;
     if (!rc)
         rc = open_outputs(run, d);

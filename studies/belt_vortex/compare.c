@@ -76,7 +76,9 @@ static int read_tracks(const char *dir, run_stats *rs)
         return -1;
     enum { MAXT = 64 };
     int ids[MAXT], nt = 0;
+    /* times are run time: the tracks' duration is from the first sample to the last */
     double x0[MAXT], y0[MAXT], xl[MAXT], yl[MAXT], len[MAXT], ylo[MAXT], yhi[MAXT], tl = 0;
+    double tf = INFINITY;
     while (fgets(line, sizeof line, f)) {
         double t, x, y;
         int id;
@@ -99,8 +101,10 @@ static int read_tracks(const char *dir, run_stats *rs)
         ylo[k] = fmin(ylo[k], y);
         yhi[k] = fmax(yhi[k], y);
         tl = fmax(tl, t);
+        tf = fmin(tf, t);
     }
     fclose(f);
+    tl = nt ? tl - tf : 0;
     for (int k = 0; k < nt; k++) {
         rs->speed += tl > 0 ? len[k] / tl / nt : 0;
         rs->straightness += len[k] > 0 ? hypot(xl[k] - x0[k], yl[k] - y0[k]) / len[k] / nt : 0;

@@ -11,7 +11,7 @@ typedef struct bv_record {
     int stage, ntrack, nsnap, snaps_done, w, h;
     int32_t *track_id;
     double *txy;          /* [sample][track][2] */
-    double *t;            /* sample times from the stage's start */
+    double *t;            /* sample times from the stage's start (t0: its run time) */
     double *sn[BV_MAXW], *tau[BV_MAXW], *fn[BV_MAXW], *fy[BV_MAXW];
     gr_flow_field *flow;
     int nsamp, cap;
@@ -25,7 +25,7 @@ typedef struct bv_study {
     bv_record *rec;
 } bv_study;
 
-/* tracks.csv, the figures and report.md of a finished record */
+/* the figures and report.md of a finished record (study.c writes tracks.csv) */
 int bv_report(gr_run *run, const bv_record *r, gr_diag *d);
 
 #endif

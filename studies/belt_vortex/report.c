@@ -1,4 +1,4 @@
-/* The belt-vortex study's outputs at the end of its record: tracks.csv, the figures (the
+/* The belt-vortex study's outputs at the end of its record: the figures (the
  * paper's Figs. 4 and 5; Fig. 3's snapshots are drawn as the record goes) and report.md
  * with the checks of the reference problem (SPEC.md) and their measured values. */
 #include "record.h"
@@ -39,22 +39,6 @@ static int steady_index(int nwalls, const bv_record *r)
         first = k + 1 > first ? k + 1 : first;
     }
     return first < n ? first : n - 1;
-}
-
-static int write_tracks(gr_run *run, const bv_record *r, gr_diag *d)
-{
-    char path[4200];
-    snprintf(path, sizeof path, "%s/tracks.csv", gr_run_out_dir(run));
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", path);
-    fprintf(f, "time_s,id,x_m,y_m\n");
-    for (int k = 0; k < r->nsamp; k++)
-        for (int q = 0; q < r->ntrack; q++)
-            fprintf(f, "%.9g,%d,%.9g,%.9g\n", r->t[k], r->track_id[q],
-                    r->txy[((size_t)k * r->ntrack + q) * 2],
-                    r->txy[((size_t)k * r->ntrack + q) * 2 + 1]);
-    return fclose(f) ? gr_diag_set(d, GR_ERR_IO, "cannot write %s", path) : GR_OK;
 }
 
 static int draw(gr_run *run, const bv_record *r, gr_diag *d)
@@ -183,8 +167,6 @@ static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
 
 int bv_report(gr_run *run, const bv_record *r, gr_diag *d)
 {
-    int rc = write_tracks(run, r, d);
-    if (!rc)
-        rc = draw(run, r, d);
+    int rc = draw(run, r, d);
     return rc ? rc : write_report(run, r, d);
 }

@@ -238,7 +238,9 @@ static int on_tick(void *self, gr_run *run, gr_diag *d)
     bv_record *r = s->rec;
     gr_sim *sim = gr_run_sim(run);
     double t = gr_sim_time(sim);
-    if (!r || (r->nsamp > 0 && r->t[r->nsamp - 1] == t))
+    /* one sample an instant: the stage's end may be an output instant already sampled
+     * (the record keeps stage time: compare it as such) */
+    if (!r || (r->nsamp > 0 && r->t[r->nsamp - 1] == t - r->t0))
         return GR_OK;
     if (grow(r))
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory recording the run");
@@ -264,12 +266,32 @@ static int on_end_tick(void *self, int stage)
     return s->rec && s->rec->stage == stage;
 }
 
+/* tracks.csv: the tracked particles at every sample, in run time like every output */
+static int write_tracks(gr_run *run, const bv_record *r, gr_diag *d)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/tracks.csv", gr_run_out_dir(run));
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", path);
+    fprintf(f, "time_s,id,x_m,y_m\n");
+    for (int k = 0; k < r->nsamp; k++)
+        for (int q = 0; q < r->ntrack; q++)
+            fprintf(f, "%.9g,%d,%.9g,%.9g\n", r->t0 + r->t[k], r->track_id[q],
+                    r->txy[((size_t)k * r->ntrack + q) * 2],
+                    r->txy[((size_t)k * r->ntrack + q) * 2 + 1]);
+    int bad = ferror(f);
+    return fclose(f) || bad ? gr_diag_set(d, GR_ERR_IO, "cannot write %s", path) : GR_OK;
+}
+
 static int on_stage_end(void *self, gr_run *run, int stage, gr_diag *d)
 {
     bv_study *s = self;
     if (!s->rec || s->rec->stage != stage)
         return GR_OK;
-    int rc = s->rec->nsamp >= 2 ? bv_report(run, s->rec, d) : GR_OK;
+    int rc = s->rec->nsamp >= 2 ? write_tracks(run, s->rec, d) : GR_OK;
+    if (!rc && s->rec->nsamp >= 2)
+        rc = bv_report(run, s->rec, d);
     if (!rc && s->rec->nsamp >= 2)
         fprintf(gr_run_log(run), "granite: wrote %s/report.md and figures\n",
                 gr_run_out_dir(run));

@@ -1,7 +1,7 @@
 /* Checkpoint and restart through the CLI. A run killed with SIGKILL part-way (after it has
  * written a few periodic checkpoints, so walls.csv and the frames have gone on past the last
  * one) and continued with `granite run --resume DIR` ends with exactly the files of the run
- * that was never stopped: walls.csv, every particles_NNNNN.vtu, particles.pvd and the final
+ * that was never stopped: walls.csv, every particles_NNNNN.vtp, particles.pvd and the final
  * checkpoint, byte for byte. The comparison is exact, not a tolerance: the resumed run must
  * rebuild the same neighbour list, history and clocks, so any difference is a bug. SIGINT
  * and SIGTERM finish the step, save a checkpoint and exit with 130 and 143. Both runs use
@@ -191,11 +191,16 @@ static void same_outputs(const char *a_dir, const char *b_dir)
 {
     same_file(a_dir, b_dir, "walls.csv");
     same_file(a_dir, b_dir, "particles.pvd");
+    same_file(a_dir, b_dir, "contacts.pvd");
     same_file(a_dir, b_dir, "checkpoint.ckpt");
     int frames = 0;
     for (;; frames++) {
         char name[64], pa[700], pb[700];
-        snprintf(name, sizeof name, "particles_%05d.vtu", frames);
+        snprintf(name, sizeof name, "contacts_%05d.vtp", frames);
+        snprintf(pa, sizeof pa, "%s/%s", a_dir, name);
+        if (file_size(pa) >= 0)
+            same_file(a_dir, b_dir, name);
+        snprintf(name, sizeof name, "particles_%05d.vtp", frames);
         snprintf(pa, sizeof pa, "%s/%s", a_dir, name);
         snprintf(pb, sizeof pb, "%s/%s", b_dir, name);
         if (file_size(pa) < 0) {
@@ -207,8 +212,9 @@ static void same_outputs(const char *a_dir, const char *b_dir)
     }
     char csv[700];
     snprintf(csv, sizeof csv, "%s/walls.csv", a_dir);
-    print_message("identical: walls.csv (%d bytes), particles.pvd, checkpoint.ckpt and %d "
-                  "frames\n", file_size(csv), frames);
+    print_message("identical: walls.csv (%d bytes), particles.pvd, contacts.pvd, "
+                  "checkpoint.ckpt and %d frames of particles and contacts\n", file_size(csv),
+                  frames);
     assert_true(frames > 20);
 }
 

@@ -93,8 +93,10 @@ static void all_outputs(void **state)
     snprintf(path, sizeof path, "%s/fig5_stresses.png", dir1);
     png_size(path, &w, &h);
     assert_int_equal(w, 640);
-    const char *files[] = {"report.md", "tracks.csv", "particles.pvd", "particles_00000.vtu"};
-    for (size_t k = 0; k < 4; k++) {
+    const char *files[] = {"report.md", "tracks.csv", "particles.pvd", "particles_00000.vtp",
+                           "contacts.pvd", "contacts_00000.vtp", "walls.vtp", "walls.json",
+                           "open_in_paraview.py"};
+    for (size_t k = 0; k < sizeof files / sizeof *files; k++) {
         snprintf(path, sizeof path, "%s/%s", dir1, files[k]);
         char *text = t_read(path);
         if (!text || !text[0])
