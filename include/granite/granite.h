@@ -97,6 +97,10 @@ GR_API int gr_sim_has_field(const gr_sim *sim, gr_field f);
 GR_API size_t gr_sim_count(const gr_sim *sim);
 GR_API int gr_sim_dim(const gr_sim *sim);
 GR_API double gr_sim_time(const gr_sim *sim);
+/* worker threads: gr_run_options.threads when given, else one below
+ * GR_THREADS_MIN_PARTICLES particles (measured: docs/performance.md), else the cores */
+#define GR_THREADS_MIN_PARTICLES 10000
+GR_API int gr_sim_threads(const gr_sim *sim);
 GR_API double gr_sim_dt(const gr_sim *sim);
 GR_API long gr_sim_steps(const gr_sim *sim);
 /* gravity (3 components, z 0 in 2D) and the floor level wall heights are measured from */
@@ -189,7 +193,7 @@ typedef struct gr_run_options {
     int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
     int force;                /* run even when the time step is far above the critical one */
     FILE *log;                /* where warnings and progress go (stderr if NULL) */
-    int threads;              /* worker threads; 0: the cores this process may use */
+    int threads;              /* worker threads; 0: chosen by the scene's size (gr_sim_threads) */
     /* called after every step of gr_run_execute (NULL: none), so a caller can record
      * observables over the whole run while the run keeps the stage logic (granite ab) */
     void (*on_step)(const gr_sim *sim, void *user);

@@ -220,7 +220,7 @@ void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S);
 void gr_pool_run(gr_pool *pl, void (*fn)(void *, int), void *arg);
 size_t gr_pair_job_size(void);
 void gr_pair_job_free(struct par_job *j);
-int gr_threads_default(int requested);
+int gr_threads_default(int requested, size_t particles);
 int gr_workers_init(gr_sim *sim);
 int gr_workers_reserve(gr_sim *sim, size_t n);
 void gr_workers_free(gr_sim *sim);

@@ -149,7 +149,7 @@ int gr_sim_start(gr_sim *sim, const gr_sim_tuning *t, gr_diag *d)
     if (!sim->bb->hist)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     gr_batch_bind(sim->bb, sim->dim);
-    sim->nthreads = gr_threads_default(t->threads);
+    sim->nthreads = gr_threads_default(t->threads, sim->p.n);
     if (gr_workers_init(sim))
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory for %d threads", sim->nthreads);
     return gr_neigh_build(&sim->nb, &sim->p, sim->chain.state_size, d);

@@ -97,7 +97,6 @@ int gr_sim_delete_above(gr_sim *sim, double level, size_t *deleted, gr_diag *d);
 void gr_sim_colour_layers(gr_sim *sim, int n);
 /* wall totals are summed only when something reads them */
 void gr_sim_measure_walls(gr_sim *sim, bool on);
-int gr_sim_threads(const gr_sim *sim);
 
 /* a wall's boundary plugin, its name and its chain (shared slots included) */
 const gr_plugin *gr_sim_wall_plugin(const gr_sim *sim, int w);

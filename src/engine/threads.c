@@ -147,11 +147,15 @@ static void pool_destroy(gr_pool *pl)
     free(pl);
 }
 
-/* the count asked for (the CLI's --threads or GRANITE_THREADS), else the cores this process
- * may use */
-int gr_threads_default(int requested)
+/* the count asked for (the CLI's --threads or GRANITE_THREADS), else one thread for a scene
+ * below GR_THREADS_MIN_PARTICLES (where the workers' hand-overs cost more than they share,
+ * and a busy core stalls the others: docs/performance.md, "Threads by default"), else the
+ * cores this process may use */
+int gr_threads_default(int requested, size_t particles)
 {
     int n = requested > 0 ? requested : (int)sysconf(_SC_NPROCESSORS_ONLN);
+    if (requested <= 0 && particles < GR_THREADS_MIN_PARTICLES)
+        n = 1;
     return n < 1 ? 1 : n > GR_MAX_THREADS ? GR_MAX_THREADS : n;
 }
 

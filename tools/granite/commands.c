@@ -277,6 +277,23 @@ static void catch_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
+/* why the run has the threads it has, for the startup line */
+static const char *threads_reason(const run_args *a, const gr_sim *sim)
+{
+    static char why[160];
+    const char *env = getenv("GRANITE_THREADS");
+    if (a->threads > 0)
+        return "--threads";
+    if (env && atoi(env) > 0)
+        return "GRANITE_THREADS";
+    if (gr_sim_count(sim) < GR_THREADS_MIN_PARTICLES)
+        snprintf(why, sizeof why, "one below %d particles; --threads N for more",
+                 GR_THREADS_MIN_PARTICLES);
+    else
+        snprintf(why, sizeof why, "the cores, from %d particles on", GR_THREADS_MIN_PARTICLES);
+    return why;
+}
+
 static int run_sim(gr_run *run, const run_args *a)
 {
     gr_diag d = {0};
@@ -288,8 +305,9 @@ static int run_sim(gr_run *run, const run_args *a)
             return cli_fail(&d);
     }
     if (!a->quiet)
-        fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n", gr_sim_count(sim),
-                gr_sim_dt(sim), a->out_dir);
+        fprintf(stderr, "granite: %zu particles, dt = %g s, %d thread%s (%s), output in %s/\n",
+                gr_sim_count(sim), gr_sim_dt(sim), gr_sim_threads(sim),
+                gr_sim_threads(sim) == 1 ? "" : "s", threads_reason(a, sim), a->out_dir);
     if (gr_run_execute(run, &d)) {
         int rc = cli_fail(&d);
         return rc == EXIT_INTERRUPTED && stop_signal == SIGTERM ? EXIT_TERMINATED : rc;
@@ -324,8 +342,9 @@ int cmd_run(int argc, char **argv)
                "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
                "one. --preset paper sets the paper's stiffness E = 10 GPa (the scenario files\n"
                "are the fast preset, E = 10 MPa). --threads N sets the worker threads\n"
-               "(default GRANITE_THREADS or all cores; results are bit-identical for a fixed\n"
-               "count). A stage with cache = true reuses its settled state from\n"
+               "(default GRANITE_THREADS, else one thread below %d particles and all cores\n"
+               "from there; results are bit-identical for a fixed count). A stage with\n"
+               "cache = true reuses its settled state from\n"
                "GRANITE_CACHE_DIR (default ~/.cache/granite) while the scene is unchanged;\n"
                "GRANITE_NO_CACHE=1 recomputes. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
                "otherwise, none with --quiet.\n\n"
@@ -336,7 +355,8 @@ int cmd_run(int argc, char **argv)
                "from DIR/checkpoint.ckpt with the scenario and --set values saved in\n"
                "DIR/run.args, appending to walls.csv and continuing the frame numbering; with\n"
                "the same thread count the result is bit-identical to an uninterrupted run.\n"
-               "A numerical guard that stops the run (exit 6) keeps the last good checkpoint.\n");
+               "A numerical guard that stops the run (exit 6) keeps the last good checkpoint.\n",
+               GR_THREADS_MIN_PARTICLES);
         return EXIT_OK;
     }
     run_args a = {.out_dir = "out"};
