@@ -4,13 +4,15 @@
 PKG_CONFIG ?= pkg-config
 OUT ?= .
 CFLAGS ?= -O2 -g
-export PKG_CONFIG_PATH
+# GNU make before 4.4 (Debian 12 has 4.3) does not export a command-line or exported
+# variable to $(shell ...), so PKG_CONFIG_PATH goes on pkg-config's own command line
+PC := PKG_CONFIG_PATH='$(PKG_CONFIG_PATH)' $(PKG_CONFIG)
 
-ifneq ($(shell $(PKG_CONFIG) --exists 'granite >= 0.1' && echo yes),yes)
+ifneq ($(shell $(PC) --exists 'granite >= 0.1' && echo yes),yes)
 $(error granite.pc not found: set PKG_CONFIG_PATH to <granite prefix>/lib/pkgconfig)
 endif
-GRANITE_CFLAGS := $(shell $(PKG_CONFIG) --cflags granite)
-PLUGIN_DIR := $(shell $(PKG_CONFIG) --variable=plugindir granite)
+GRANITE_CFLAGS := $(shell $(PC) --cflags granite)
+PLUGIN_DIR := $(shell $(PC) --variable=plugindir granite)
 
 # -fvisibility=hidden: gr_plugin_query (GR_EXPORT) is the only exported symbol
 $(OUT)/template_spring.so: template_spring.c

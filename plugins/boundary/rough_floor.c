@@ -50,16 +50,17 @@ enum { P_RADIUS, P_SPACING, P_XMIN, P_XMAX, P_Y, P_ZMIN, P_ZMAX, P_JITTER, P_SEE
        P_PROFILE, P_TOOTH, P_MEASURE, P_COUNT };
 
 static const gr_param_spec rough_spec[] = {
-    [P_RADIUS] = {"radius", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
+    /* The defaults make a floor of the paper's box (1 m wide) of touching 3 mm discs, so the
+     * plugin runs (and plugin-check passes) without parameters; scenes give their own. */
+    [P_RADIUS] = {"radius", GR_PARAM_DOUBLE, "m", 0.003, NULL, 0, GR_UNBOUNDED,
                   "spheres: radius of the fixed spheres (> 0)", 0},
-    [P_SPACING] = {"spacing", GR_PARAM_DOUBLE, "m", 0, NULL, 0, GR_UNBOUNDED,
+    [P_SPACING] = {"spacing", GR_PARAM_DOUBLE, "m", 0.006, NULL, 0, GR_UNBOUNDED,
                    "distance between sphere centres, or tooth length (> 0)",
-                   GR_PARAM_REQUIRED | GR_PARAM_MIN_EXCLUSIVE},
-    [P_XMIN] = {"x_min", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS, "first sphere / tooth start",
-                GR_PARAM_REQUIRED},
-    [P_XMAX] = {"x_max", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS,
-                "end of the profile (the last whole sphere or tooth that fits)",
-                GR_PARAM_REQUIRED},
+                   GR_PARAM_MIN_EXCLUSIVE},
+    [P_XMIN] = {"x_min", GR_PARAM_DOUBLE, "m", -0.5, NULL, GR_NO_BOUNDS,
+                "first sphere / tooth start", 0},
+    [P_XMAX] = {"x_max", GR_PARAM_DOUBLE, "m", 0.5, NULL, GR_NO_BOUNDS,
+                "end of the profile (the last whole sphere or tooth that fits)", 0},
     [P_Y] = {"y", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS,
              "height of the sphere centres, or the sawtooth's base line", 0},
     [P_ZMIN] = {"z_min", GR_PARAM_DOUBLE, "m", 0, NULL, GR_NO_BOUNDS, "3D only: start along z", 0},

@@ -178,6 +178,12 @@ static void build_with_pkg_config(void)
                "'%s/examples/plugin-template' CC='%s' OUT='%s'", at("mk"), pc, GR_SOURCE_DIR,
                cc, at("mk")));
     must_exist(at("mk/template_spring.so"));
+    /* and the route the Makefile documents, PKG_CONFIG_PATH on make's command line (GNU
+     * make 4.3 does not pass it to $(shell), so the Makefile hands it to pkg-config) */
+    free(sh_ok("make PKG_CONFIG_PATH=...", "mkdir -p '%s' && env -u PKG_CONFIG_PATH make -C "
+               "'%s/examples/plugin-template' PKG_CONFIG_PATH='%s' CC='%s' OUT='%s'",
+               at("mk2"), GR_SOURCE_DIR, pc, cc, at("mk2")));
+    must_exist(at("mk2/template_spring.so"));
     /* and CMake's own pkg-config route */
     free(sh_ok("CMake with GRANITE_USE_PKGCONFIG", "PKG_CONFIG_PATH='%s' '%s' -S "
                "'%s/examples/plugin-template' -B '%s' -DGRANITE_USE_PKGCONFIG=ON "

@@ -6,6 +6,7 @@
 #include "t_scene.h"
 #include "cli.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -264,6 +265,26 @@ static void plugins_name_shows_spec(void **state)
     gr_registry_close(reg);
 }
 
+/* the listed line of plugin p in out (NULL: none): "kind  name  version  summary" */
+static const char *listed_line(const char *out, const gr_plugin *p)
+{
+    for (const char *l = out; l && *l; l = strchr(l, '\n') ? strchr(l, '\n') + 1 : NULL) {
+        char kind[32], name[64], version[64];
+        if (sscanf(l, "%31s %63s %63s", kind, name, version) == 3 &&
+            !strcmp(kind, gr_kind_name(p->kind)) && !strcmp(name, p->name) &&
+            !strcmp(version, p->version))
+            return l;
+    }
+    return NULL;
+}
+
+/* the column where the header's `word` starts, and where `value` starts in line */
+static long column_of(const char *line, const char *word)
+{
+    const char *at = strstr(line, word);
+    return at ? (long)(at - line) : -1;
+}
+
 static void plugins_kind_filters(void **state)
 {
     (void)state;
@@ -275,25 +296,106 @@ static void plugins_kind_filters(void **state)
     size_t rolling = 0;
     for (size_t k = 0; k < gr_registry_count(reg); k++) {
         const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
-        char line[128];
-        snprintf(line, sizeof line, "%-10s %-12s %-6s ", gr_kind_name(p->kind), p->name,
-                 p->version);
         if (p->kind == GR_KIND_ROLLING) {
-            assert_has(out, line);
+            assert_non_null(listed_line(out, p));
             rolling++;
         } else {
-            assert_lacks(out, line);
+            assert_null(listed_line(out, p));
         }
     }
     gr_registry_close(reg);
-    /* one line per rolling plugin and nothing else */
+    /* a header line, then one line per rolling plugin and nothing else */
     size_t lines = 0;
     for (const char *s = out; (s = strchr(s, '\n')); s++)
         lines++;
     print_message("%zu rolling plugins, %zu lines listed\n", rolling, lines);
     assert_true(rolling >= 3);
-    assert_int_equal(lines, rolling);
+    assert_int_equal(lines, rolling + 1);
+    assert_int_equal(strncmp(out, "kind", 4), 0);
     free(out);
+}
+
+/* versions as the plugins give them ("1.0", "1.0.0"), in one aligned column, and so the
+ * summaries */
+static void plugins_versions_aligned(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(t_cli(NULL, "plugins", &out), EXIT_OK);
+    long vcol = column_of(out, "version"), scol = column_of(out, "summary");
+    assert_true(vcol > 0 && scol > vcol);
+    gr_diag d = {0};
+    gr_registry *reg;
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    for (size_t k = 0; k < gr_registry_count(reg); k++) {
+        const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
+        const char *line = listed_line(out, p);
+        assert_non_null(line);
+        char *one = strndup(line, strcspn(line, "\n"));
+        char key[96];
+        snprintf(key, sizeof key, " %s ", p->version);
+        long at = column_of(one + vcol - 1, key);
+        if (at != 0 || strncmp(one + scol, p->summary, strlen(p->summary)) != 0)
+            fail_msg("version or summary of %s not in its column (%ld, %ld):\n%s", p->name,
+                     vcol, scol, out);
+        free(one);
+    }
+    gr_registry_close(reg);
+    free(out);
+}
+
+/* the default thread count fits the scene: one below GR_THREADS_MIN_PARTICLES, and the
+ * startup line says so; --threads and GRANITE_THREADS still decide when given */
+static void threads_default_by_size(void **state)
+{
+    (void)state;
+    const char *cfg = t_write("few.cfg",
+        "dimension = 2; gravity = [0.0, -9.81];\n"
+        "contact = { normal = { law = \"linear\"; k_n = 1.0e4; }; };\n"
+        "particles = ( { generator = \"random\"; count = 50; min = [0.0, 0.0];\n"
+        "  max = [0.1, 0.1]; radius = [0.002, 0.003]; seed = 1; } );\n"
+        "time = { step = 1.0e-5; duration = 1.0e-4; };\n");
+    const char *dir = t_tmpdir();
+    char args[1200], want[200], *out;
+    snprintf(args, sizeof args, "run %s -o %s", cfg, dir);
+    assert_int_equal(t_cli("GRANITE_THREADS=", args, &out), EXIT_OK);
+    snprintf(want, sizeof want, "50 particles, dt = 1e-05 s, 1 thread (one below %d particles",
+             GR_THREADS_MIN_PARTICLES);
+    assert_has(out, want);
+    free(out);
+    snprintf(args, sizeof args, "run %s -o %s --threads 2", cfg, dir);
+    assert_int_equal(t_cli(NULL, args, &out), EXIT_OK);
+    assert_has(out, "2 threads (--threads)");
+    free(out);
+    snprintf(args, sizeof args, "run %s -o %s", cfg, dir);
+    assert_int_equal(t_cli("GRANITE_THREADS=2", args, &out), EXIT_OK);
+    assert_has(out, "2 threads (GRANITE_THREADS)");
+    free(out);
+}
+
+/* plugin-check passes every bundled plugin as it is, without --params: each has
+ * defaults it runs with (the rough floor a floor of the paper's box) */
+static void plugin_check_bundled(void **state)
+{
+    (void)state;
+    DIR *dir = opendir(GR_BINARY_DIR "/plugins");
+    assert_non_null(dir);
+    int checked = 0;
+    for (struct dirent *e; (e = readdir(dir));) {
+        size_t len = strlen(e->d_name);
+        if (len < 4 || strcmp(e->d_name + len - 3, ".so"))
+            continue;
+        char args[600], *out;
+        snprintf(args, sizeof args, "plugin-check '%s/plugins/%s'", GR_BINARY_DIR, e->d_name);
+        int rc = t_cli(NULL, args, &out);
+        if (rc != EXIT_OK || !strstr(out, " 0 failed"))
+            fail_msg("plugin-check %s: exit %d\n%s", e->d_name, rc, out);
+        free(out);
+        checked++;
+    }
+    closedir(dir);
+    print_message("plugin-check passed %d bundled plugin files without --params\n", checked);
+    assert_true(checked >= 10);
 }
 
 static void plugins_unknown(void **state)
@@ -434,6 +536,9 @@ int main(void)
         cmocka_unit_test(set_through_api),
         cmocka_unit_test(plugins_name_shows_spec),
         cmocka_unit_test(plugins_kind_filters),
+        cmocka_unit_test(plugins_versions_aligned),
+        cmocka_unit_test(plugin_check_bundled),
+        cmocka_unit_test(threads_default_by_size),
         cmocka_unit_test(plugins_unknown),
         cmocka_unit_test(check_prints_chain_fields_passes),
         cmocka_unit_test(run_reports_loop_time),

@@ -535,19 +535,30 @@ int cmd_plugins(int argc, char **argv)
     if (gr_registry_open(NULL, &reg, &d))
         return cli_fail(&d);
     cli_report_problems(reg);
-    int found = 0;
+    /* the list's columns as wide as their longest entry: versions come as the plugins
+     * give them ("1.0", "1.0.0", "2024.1"), so they are aligned, not rewritten */
+    int wname = 4, wver = 7, found = 0;
+    for (size_t k = 0; k < gr_registry_count(reg); k++) {
+        const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
+        if ((have_kind && p->kind != kind) || (name && strcmp(p->name, name)))
+            continue;
+        wname = (int)strlen(p->name) > wname ? (int)strlen(p->name) : wname;
+        wver = (int)strlen(p->version) > wver ? (int)strlen(p->version) : wver;
+    }
     for (size_t k = 0; k < gr_registry_count(reg); k++) {
         const char *file;
         const gr_plugin *p = gr_registry_plugin(reg, k, &file);
         if ((have_kind && p->kind != kind) || (name && strcmp(p->name, name)))
             continue;
+        if (!name && !found)
+            printf("%-10s %-*s %-*s %s\n", "kind", wname, "name", wver, "version", "summary");
         found++;
         const char *shadows = gr_registry_shadows(reg, k);
         if (name)
             show_plugin(p, file, shadows);
         else
-            printf("%-10s %-12s %-6s %s%s%s%s\n", gr_kind_name(p->kind), p->name, p->version,
-                   p->summary, shadows ? " (shadows " : "", shadows ? shadows : "",
+            printf("%-10s %-*s %-*s %s%s%s%s\n", gr_kind_name(p->kind), wname, p->name, wver,
+                   p->version, p->summary, shadows ? " (shadows " : "", shadows ? shadows : "",
                    shadows ? ")" : "");
     }
     if (name && !found) {   /* say what there is (of that kind, with --kind) */
