@@ -395,20 +395,27 @@ static int sibling_dir(const char *file, const char *rel, char *out, size_t n)
  * install the running code belongs to: beside libgranite (which also serves embedders),
  * beside the executable, and last the prefix compiled in. Only one of these, or every
  * bundled plugin would be found twice. */
+static bool in_build_tree(const char *path)
+{
+    size_t rl = strlen(GR_BUILD_ROOT);
+    return rl && strncmp(path, GR_BUILD_ROOT, rl) == 0 && path[rl] == '/';
+}
+
 static const char *bundled_dir(char *buf, size_t n)
 {
     char exe[PATH_MAX];
     ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (len > 0) {
+    if (len > 0)
         exe[len] = 0;
-        size_t rl = strlen(GR_BUILD_ROOT);
-        if (rl && strncmp(exe, GR_BUILD_ROOT, rl) == 0 && exe[rl] == '/')
-            return GR_PLUGIN_BUILD_DIR;
-    }
     Dl_info info;
     char lib[PATH_MAX];
-    if (dladdr((void *)(uintptr_t)gr_registry_open, &info) && info.dli_fname &&
-        realpath(info.dli_fname, lib) && sibling_dir(lib, GR_PLUGIN_REL_LIBDIR, buf, n))
+    bool have_lib = dladdr((void *)(uintptr_t)gr_registry_open, &info) && info.dli_fname &&
+                    realpath(info.dli_fname, lib);
+    /* the build tree's binaries, and programs using the build tree's library (the Python
+     * package from build/python) */
+    if ((len > 0 && in_build_tree(exe)) || (have_lib && in_build_tree(lib)))
+        return GR_PLUGIN_BUILD_DIR;
+    if (have_lib && sibling_dir(lib, GR_PLUGIN_REL_LIBDIR, buf, n))
         return buf;
     if (len > 0 && sibling_dir(exe, GR_PLUGIN_REL_BINDIR, buf, n))
         return buf;
