@@ -61,3 +61,19 @@ def test_surface_filter_and_arrays(tmp_path, cache, fmt):
         granite.read_pvd(out / "contacts.pvd")["file"][-1])["fn_N"])
     w = vtk_read(out / "walls.vtp")
     assert w.GetNumberOfLines() == 3
+
+
+def test_paraview_script_renders(short_run, tmp_path):
+    """open_in_paraview.py runs in ParaView (pvbatch, Debian's paraview and
+    python3-paraview, under xvfb-run) and renders the run's last frame."""
+    import shutil
+    import subprocess
+    if not (shutil.which("pvbatch") and shutil.which("xvfb-run")):
+        pytest.skip("pvbatch or xvfb-run not installed (paraview, python3-paraview, xvfb)")
+    png = tmp_path / "pv.png"
+    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "pvbatch",
+                        str(short_run / "open_in_paraview.py"), str(png)],
+                       capture_output=True, text=True, timeout=300)
+    if "No module named 'paraview'" in r.stderr:
+        pytest.skip("ParaView's Python modules are not installed (python3-paraview)")
+    assert r.returncode == 0 and png.exists() and png.stat().st_size > 10000, r.stderr[-3000:]

@@ -191,7 +191,8 @@ int gr_sim_pair_forces(gr_sim *sim, const gr_pair_force **out, size_t *n, int *r
                            "contacts", sim->p.n);
     /* workers' records come in the order their chunks were taken: sorted, the list is the
      * same whoever ran what */
-    qsort(sim->pairs, sim->npairs_out, sizeof *sim->pairs, by_pair);
+    if (sim->npairs_out > 1)   /* (an empty list may have no buffer yet) */
+        qsort(sim->pairs, sim->npairs_out, sizeof *sim->pairs, by_pair);
     sim->pairs_pass = sim->force_pass;
     *out = sim->pairs;
     *n = sim->npairs_out;

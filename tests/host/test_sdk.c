@@ -137,9 +137,13 @@ static void install_prefix(void)
 
 static void build_with_find_package(void)
 {
+    /* the installed conformance library of an instrumented build needs the sanitizer
+     * runtime in the template's test program, as the embedder below does */
+    const char *flags = strcmp(sanitize, "ON") ? "" : "-fsanitize=address,undefined";
     char *out = sh_ok("configure the template with find_package",
                       "'%s' -S '%s/examples/plugin-template' -B '%s' -DCMAKE_PREFIX_PATH='%s' "
-                      "-DCMAKE_C_COMPILER='%s'", cmake, GR_SOURCE_DIR, at("b"), at("p"), cc);
+                      "-DCMAKE_C_COMPILER='%s' -DCMAKE_EXE_LINKER_FLAGS='%s'", cmake,
+                      GR_SOURCE_DIR, at("b"), at("p"), cc, flags);
     char where[600];
     /* found the package of this install, not another granite on the system */
     snprintf(where, sizeof where, "from %s", at("p/lib/cmake/granite"));
