@@ -101,6 +101,10 @@ GR_API int gr_sim_has_field(const gr_sim *sim, gr_field f);
 GR_API size_t gr_sim_count(const gr_sim *sim);
 GR_API int gr_sim_dim(const gr_sim *sim);
 GR_API double gr_sim_time(const gr_sim *sim);
+/* worker threads: gr_run_options.threads when given, else one below
+ * GR_THREADS_MIN_PARTICLES particles (measured: docs/performance.md), else the cores */
+#define GR_THREADS_MIN_PARTICLES 10000
+GR_API int gr_sim_threads(const gr_sim *sim);
 GR_API double gr_sim_dt(const gr_sim *sim);
 GR_API long gr_sim_steps(const gr_sim *sim);
 /* gravity (3 components, z 0 in 2D) and the floor level wall heights are measured from */
@@ -120,6 +124,26 @@ GR_API double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis);
 GR_API const int32_t *gr_sim_ids(const gr_sim *sim);
 GR_API const int32_t *gr_sim_materials(const gr_sim *sim);
 GR_API int32_t *gr_sim_layers(gr_sim *sim);
+/* Contacts between particles at the last force evaluation. counts: for each particle the
+ * particles it touches (walls not counted), into out (gr_sim_count entries). */
+GR_API void gr_sim_contact_counts(const gr_sim *sim, int32_t *out);
+/* One touching pair: particle indices (gr_sim_ids gives their ids), the normal force
+ * magnitude on i along the line of centres (N, > 0 repulsive; damping included) and the
+ * magnitude of the tangential force (N). */
+typedef struct gr_pair_force {
+    int32_t i, j;
+    double fn, ft;
+} gr_pair_force;
+/* on: every force pass from now on records its pairs' forces (off by default: the pass
+ * then does no extra work); a reader switches it on before the steps it will read */
+GR_API void gr_sim_record_pair_forces(gr_sim *sim, int on);
+/* The touching pairs of the current state, sorted by (i, j), in *out (owned by sim, valid
+ * until the next step or change of the particles) and *n. *recorded (may be NULL): 1 when
+ * the forces are those the last force pass applied; 0 when that pass was not recorded (a
+ * state loaded from a checkpoint or the packing cache, recording off), and then the pairs
+ * come from the neighbour list with fn and ft NaN. Fails only for want of memory. */
+GR_API int gr_sim_pair_forces(gr_sim *sim, const gr_pair_force **out, size_t *n,
+                              int *recorded, gr_diag *d);
 GR_API double gr_sim_kinetic_energy(const gr_sim *sim);
 GR_API double gr_sim_potential_energy(const gr_sim *sim);   /* gravity only */
 GR_API size_t gr_sim_contact_count(const gr_sim *sim);
@@ -173,7 +197,7 @@ typedef struct gr_run_options {
     int progress;             /* 0 quiet, 1 one line per interval, 2 live terminal line */
     int force;                /* run even when the time step is far above the critical one */
     FILE *log;                /* where warnings and progress go (stderr if NULL) */
-    int threads;              /* worker threads; 0: the cores this process may use */
+    int threads;              /* worker threads; 0: chosen by the scene's size (gr_sim_threads) */
     /* called after every step of gr_run_execute (NULL: none), so a caller can record
      * observables over the whole run while the run keeps the stage logic (granite ab) */
     void (*on_step)(const gr_sim *sim, void *user);

@@ -1,4 +1,4 @@
-/* The belt-vortex study's outputs at the end of its record: tracks.csv, the figures (the
+/* The belt-vortex study's outputs at the end of its record: the figures (the
  * paper's Figs. 4 and 5; Fig. 3's snapshots are drawn as the record goes) and report.md
  * with the checks of the reference problem (SPEC.md) and their measured values. */
 #include "record.h"
@@ -23,22 +23,6 @@ static const char *wall_label(const gr_sim *sim, int w)
     gr_wall_stats st;
     gr_sim_wall_stats(sim, w, &st);
     return st.name;
-}
-
-static int write_tracks(gr_run *run, const bv_record *r, gr_diag *d)
-{
-    char path[4200];
-    snprintf(path, sizeof path, "%s/tracks.csv", gr_run_out_dir(run));
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", path);
-    fprintf(f, "time_s,id,x_m,y_m\n");
-    for (int k = 0; k < r->nsamp; k++)
-        for (int q = 0; q < r->ntrack; q++)
-            fprintf(f, "%.9g,%d,%.9g,%.9g\n", r->t[k], r->track_id[q],
-                    r->txy[((size_t)k * r->ntrack + q) * 2],
-                    r->txy[((size_t)k * r->ntrack + q) * 2 + 1]);
-    return fclose(f) ? gr_diag_set(d, GR_ERR_IO, "cannot write %s", path) : GR_OK;
 }
 
 static int draw(gr_run *run, const bv_record *r, gr_diag *d)
@@ -180,7 +164,7 @@ static void put(FILE *csv, const window *w, const bv_record *r, const char *name
     fprintf(csv, "%s,%.9g,", name, iv.mean);
     if (isfinite(iv.half))
         fprintf(csv, "%.9g", iv.half);
-    fprintf(csv, ",%s,%d,%.2f,%.6g\n", unit, w->nb, w->len, r->t[w->from]);
+    fprintf(csv, ",%s,%d,%.2f,%.6g\n", unit, w->nb, w->len, r->t0 + r->t[w->from]);
 }
 
 /* Steadiness that is not judged against its own mean: the least-squares trend of each
@@ -343,8 +327,8 @@ static void write_checks(FILE *f, FILE *csv, const gr_sim *sim, const bv_record 
 {
     window w = steady_window(sim, r);
     fprintf(csv, "quantity,mean,half_95,unit,batches,batch_samples,window_from_s\n");
-    fprintf(f, "Window: t >= %.3f s of the stage (%d samples, the last %.0f %% of the "
-            "record). ", r->t[w.from], w.n, 100 * (1 - WINDOW_FROM));
+    fprintf(f, "Window: t >= %.3f s of the run (%d samples, the last %.0f %% of the "
+            "stage's record). ", r->t0 + r->t[w.from], w.n, 100 * (1 - WINDOW_FROM));
     if (w.nb)
         fprintf(f, "Intervals: 95 %% from %d batch means of %.1f samples each; the longest "
                 "integrated correlation time of the walls' sigma_n is %.1f samples, so a batch "
@@ -404,8 +388,6 @@ static int write_report(gr_run *run, const bv_record *r, gr_diag *d)
 
 int bv_report(gr_run *run, const bv_record *r, gr_diag *d)
 {
-    int rc = write_tracks(run, r, d);
-    if (!rc)
-        rc = draw(run, r, d);
+    int rc = draw(run, r, d);
     return rc ? rc : write_report(run, r, d);
 }

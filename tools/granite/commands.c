@@ -277,6 +277,23 @@ static void catch_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
+/* why the run has the threads it has, for the startup line */
+static const char *threads_reason(const run_args *a, const gr_sim *sim)
+{
+    static char why[160];
+    const char *env = getenv("GRANITE_THREADS");
+    if (a->threads > 0)
+        return "--threads";
+    if (env && atoi(env) > 0)
+        return "GRANITE_THREADS";
+    if (gr_sim_count(sim) < GR_THREADS_MIN_PARTICLES)
+        snprintf(why, sizeof why, "one below %d particles; --threads N for more",
+                 GR_THREADS_MIN_PARTICLES);
+    else
+        snprintf(why, sizeof why, "the cores, from %d particles on", GR_THREADS_MIN_PARTICLES);
+    return why;
+}
+
 static int run_sim(gr_run *run, const run_args *a)
 {
     gr_diag d = {0};
@@ -288,8 +305,9 @@ static int run_sim(gr_run *run, const run_args *a)
             return cli_fail(&d);
     }
     if (!a->quiet)
-        fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n", gr_sim_count(sim),
-                gr_sim_dt(sim), a->out_dir);
+        fprintf(stderr, "granite: %zu particles, dt = %g s, %d thread%s (%s), output in %s/\n",
+                gr_sim_count(sim), gr_sim_dt(sim), gr_sim_threads(sim),
+                gr_sim_threads(sim) == 1 ? "" : "s", threads_reason(a, sim), a->out_dir);
     if (gr_run_execute(run, &d)) {
         int rc = cli_fail(&d);
         return rc == EXIT_INTERRUPTED && stop_signal == SIGTERM ? EXIT_TERMINATED : rc;
@@ -318,13 +336,15 @@ int cmd_run(int argc, char **argv)
                "       granite run --resume DIR [--threads N] [--quiet]\n\n"
                "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
                "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
-               "forces and stresses), particles_*.vtu and particles.pvd (ParaView).\n"
+               "forces and stresses; walls.json says what its columns are), particles_*.vtp,\n"
+               "contacts_*.vtp and their .pvd, walls.vtp and open_in_paraview.py (ParaView).\n"
                "--set overrides any scenario value, e.g. --set contact.rolling.mu_r=0.2 or\n"
                "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
                "one. --preset paper sets the paper's stiffness E = 10 GPa (the scenario files\n"
                "are the fast preset, E = 10 MPa). --threads N sets the worker threads\n"
-               "(default GRANITE_THREADS or all cores; results are bit-identical for a fixed\n"
-               "count). A stage with cache = true reuses its settled state from\n"
+               "(default GRANITE_THREADS, else one thread below %d particles and all cores\n"
+               "from there; results are bit-identical for a fixed count). A stage with\n"
+               "cache = true reuses its settled state from\n"
                "GRANITE_CACHE_DIR (default ~/.cache/granite) while the scene is unchanged;\n"
                "GRANITE_NO_CACHE=1 recomputes. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
                "otherwise, none with --quiet.\n\n"
@@ -335,7 +355,8 @@ int cmd_run(int argc, char **argv)
                "from DIR/checkpoint.ckpt with the scenario and --set values saved in\n"
                "DIR/run.args, appending to walls.csv and continuing the frame numbering; with\n"
                "the same thread count the result is bit-identical to an uninterrupted run.\n"
-               "A numerical guard that stops the run (exit 6) keeps the last good checkpoint.\n");
+               "A numerical guard that stops the run (exit 6) keeps the last good checkpoint.\n",
+               GR_THREADS_MIN_PARTICLES);
         return EXIT_OK;
     }
     run_args a = {.out_dir = "out"};
@@ -514,19 +535,30 @@ int cmd_plugins(int argc, char **argv)
     if (gr_registry_open(NULL, &reg, &d))
         return cli_fail(&d);
     cli_report_problems(reg);
-    int found = 0;
+    /* the list's columns as wide as their longest entry: versions come as the plugins
+     * give them ("1.0", "1.0.0", "2024.1"), so they are aligned, not rewritten */
+    int wname = 4, wver = 7, found = 0;
+    for (size_t k = 0; k < gr_registry_count(reg); k++) {
+        const gr_plugin *p = gr_registry_plugin(reg, k, NULL);
+        if ((have_kind && p->kind != kind) || (name && strcmp(p->name, name)))
+            continue;
+        wname = (int)strlen(p->name) > wname ? (int)strlen(p->name) : wname;
+        wver = (int)strlen(p->version) > wver ? (int)strlen(p->version) : wver;
+    }
     for (size_t k = 0; k < gr_registry_count(reg); k++) {
         const char *file;
         const gr_plugin *p = gr_registry_plugin(reg, k, &file);
         if ((have_kind && p->kind != kind) || (name && strcmp(p->name, name)))
             continue;
+        if (!name && !found)
+            printf("%-10s %-*s %-*s %s\n", "kind", wname, "name", wver, "version", "summary");
         found++;
         const char *shadows = gr_registry_shadows(reg, k);
         if (name)
             show_plugin(p, file, shadows);
         else
-            printf("%-10s %-12s %-6s %s%s%s%s\n", gr_kind_name(p->kind), p->name, p->version,
-                   p->summary, shadows ? " (shadows " : "", shadows ? shadows : "",
+            printf("%-10s %-*s %-*s %s%s%s%s\n", gr_kind_name(p->kind), wname, p->name, wver,
+                   p->version, p->summary, shadows ? " (shadows " : "", shadows ? shadows : "",
                    shadows ? ")" : "");
     }
     if (name && !found) {   /* say what there is (of that kind, with --kind) */
