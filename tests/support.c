@@ -51,12 +51,17 @@ const char *t_write(const char *name, const char *text)
     return path;
 }
 
+/* No CLI test may hang the suite (a scene that loops for ever, a prompt): each command runs
+ * under timeout(1), which exits 124 when it had to stop it (KILL 10 s later if TERM is not
+ * enough), and the test then fails on the exit code like on any other. */
+#define T_CLI_TIMEOUT_S 120
+
 int t_cli(const char *env, const char *args, char **out)
 {
     char cmd[8192], outp[600];
     snprintf(outp, sizeof outp, "%s/cli-output.txt", test_dir());
-    snprintf(cmd, sizeof cmd, "env GRANITE_PLUGIN_PATH= LTDL_LIBRARY_PATH= %s %s %s >%s 2>&1",
-             env ? env : "", GR_CLI, args, outp);
+    snprintf(cmd, sizeof cmd, "env GRANITE_PLUGIN_PATH= LTDL_LIBRARY_PATH= %s timeout -k 10 %d "
+             "%s %s >%s 2>&1", env ? env : "", T_CLI_TIMEOUT_S, GR_CLI, args, outp);
     int st = system(cmd);
     char *text = t_read(outp);
     if (out)

@@ -47,7 +47,9 @@ static int grid_build(grid *g, const gr_particles *p, double cut)
     }
     /* a scattered gas would ask for too many cells: coarsen until the grid is O(N); counted
      * in double, so a far-flung particle cannot overflow the count */
-    g->h = cut;
+    /* no particles (or none with a radius) give a cut of 0: any edge will do for an empty
+     * or one-cell grid, while 0 would make every count NaN and the loop below endless */
+    g->h = cut > 0 && isfinite(cut) ? cut : 1.0;
     for (;;) {
         double cells = 1, nc[3];
         for (int a = 0; a < p->dim; a++)

@@ -313,6 +313,7 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
                            strerror(errno));
     char buf[1024];
     long line = 0;
+    size_t before = gr_sim_count(gc->sim);
     int rc = GR_OK, header_ok = 1;
     while (!rc && fgets(buf, sizeof buf, f)) {
         line++;
@@ -331,6 +332,11 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
         rc = parse_csv_line(gc, s, path, line, ge, d);
     }
     fclose(f);
+    /* a file without a particle line is a mistake (a wrong or truncated file), not a scene */
+    if (!rc && gr_sim_count(gc->sim) == before)
+        rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particle file %s holds no particles (%ld "
+                         "lines: empty, a header, comments or blank lines only)", WHERE(g),
+                         path, line);
     return rc;
 }
 

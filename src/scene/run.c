@@ -2,6 +2,7 @@
  * `granite check`, and the accessors an observer reads it through. */
 #include "scene/scene.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -109,9 +110,12 @@ void gr_run_describe(const gr_run *run, FILE *f)
     fprintf(f, "scenario   %s\n", run->sc->path);
     fprintf(f, "dimension  %d\nparticles  %zu\nmaterials  %d\n", run->dim, gr_sim_count(sim),
             run->nmats);
-    fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
-            run->dt / run->rayleigh, run->rayleigh,
-            run->integrator ? "symplectic Euler" : "velocity Verlet");
+    const char *integ = run->integrator ? "symplectic Euler" : "velocity Verlet";
+    if (isfinite(run->rayleigh))
+        fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
+                run->dt / run->rayleigh, run->rayleigh, integ);
+    else
+        fprintf(f, "time step  %g s (no particles: no Rayleigh time), %s\n", run->dt, integ);
     fprintf(f, "contact chain (particle-particle):\n");
     gr_chain_describe(gr_sim_chain(sim), f, "  ");
     for (int k = 0; k < run->nwalls; k++) {

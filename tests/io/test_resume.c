@@ -105,6 +105,7 @@ static pid_t spawn_run(const char *dir)
         setenv("LTDL_LIBRARY_PATH", "", 1);
         FILE *f = freopen(log, "w", stderr);
         (void)f;
+        alarm(120);   /* kept across exec: a run that never ends is killed by SIGALRM */
         execl(GR_CLI, "granite", "run", scene_path(), "-o", dir, "-q", (char *)NULL);
         _exit(127);
     }
