@@ -291,6 +291,25 @@ static int index_query(gr_registry *reg, gr_plugin_query_fn q, const char *file)
     return GR_OK;
 }
 
+/* libltdl reports any dlopen failure of a file that exists as "file not found" (its last
+ * loader's word); the dynamic loader's own message says what is missing (a library, a
+ * symbol), so it is asked again for that file */
+static void loader_reason(const char *file, const char *lt_why, char *buf, size_t n)
+{
+    snprintf(buf, n, "%s", lt_why ? lt_why : "unknown reason");
+    if (access(file, R_OK) != 0)
+        return;
+    void *h = dlopen(file, RTLD_LAZY | RTLD_LOCAL);
+    const char *why = h ? NULL : dlerror();
+    if (h)
+        dlclose(h);
+    size_t fl = strlen(file);
+    if (why && !strncmp(why, file, fl) && !strncmp(why + fl, ": ", 2))
+        why += fl + 2;   /* the file is named once, by the caller */
+    if (why)
+        snprintf(buf, n, "%s", why);
+}
+
 /* Load one shared object and index every descriptor it returns; only running out of memory
  * is an error, anything else about the file is a problem and the file is skipped. */
 static int load_file(gr_registry *reg, const char *file)
@@ -304,7 +323,8 @@ static int load_file(gr_registry *reg, const char *file)
     }
     lt_dlhandle h = lt_dlopen(file);
     if (!h) {
-        add_problem(reg, -1, NULL, "%s: cannot load: %s", file, lt_dlerror());
+        loader_reason(file, lt_dlerror(), why, sizeof why);
+        add_problem(reg, -1, NULL, "%s: cannot load: %s", file, why);
         return GR_OK;
     }
     if (keep_handle(reg, h)) {

@@ -365,8 +365,9 @@ static void broken_files_skipped(void **state)
     char dir[600], cmd[2 * PATH_MAX + 200], *out;
     snprintf(dir, sizeof dir, "%s/broken", t_tmpdir());
     snprintf(cmd, sizeof cmd, "mkdir -p '%s' && head -c 6000 '%s' > '%s/truncated.so' && "
-             "echo 'not a plugin' > '%s/text.so' && cp '%s' '%s/nosym.so'", dir,
-             fx_file("fx_good"), dir, dir, fx_file("fx_nosym"), dir);
+             "echo 'not a plugin' > '%s/text.so' && cp '%s' '%s/nosym.so' && "
+             "cp '%s' '%s/unresolved.so'", dir, fx_file("fx_good"), dir, dir,
+             fx_file("fx_nosym"), dir, fx_file("fx_unresolved"), dir);
     assert_int_equal(system(cmd), 0);
     char env[700], args[PATH_MAX + 100];
     snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", dir);
@@ -377,10 +378,14 @@ static void broken_files_skipped(void **state)
     int rc = t_cli(env, args, &out);
     print_message("exit %d: %s", rc, out);
     assert_int_equal(rc, EXIT_OK);
+    /* a file that exists but does not load says why, not libltdl's "file not found" */
     const char *files[] = {"truncated.so: cannot load: truncated", "text.so: cannot load: not "
-                           "an ELF file", "nosym.so: not a granite plugin"};
-    for (int k = 0; k < 3; k++)
+                           "an ELF file", "nosym.so: not a granite plugin",
+                           "unresolved.so: cannot load: undefined symbol: "
+                           "gr_fixture_defined_nowhere"};
+    for (int k = 0; k < 4; k++)
         assert_has(out, files[k]);
+    assert_null(strstr(out, "file not found"));
     free(out);
 }
 
