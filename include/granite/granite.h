@@ -190,6 +190,11 @@ typedef struct gr_run_options {
 GR_API int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
                          gr_run **out, gr_diag *d);
 GR_API void gr_run_destroy(gr_run *run);
+/* What gr_run_execute would refuse for an input reason, said before anything is written
+ * (granite run and check call it after gr_run_create): a scenario with neither
+ * time.duration nor stages has nothing to run. A program that steps the simulation itself
+ * (gr_sim_step) needs neither. */
+GR_API int gr_run_validate(const gr_run *run, gr_diag *d);
 GR_API gr_sim *gr_run_sim(gr_run *run);
 /* Runs every stage to its end (or, after gr_run_resume, from where the checkpoint was
  * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every

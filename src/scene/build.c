@@ -67,13 +67,15 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
                         "measure,output,stages,title,boundary,guards,study", "scenario", d);
     if (rc)
         return rc;
+    /* required: a 2D scene read as 3D (the old default) runs, wrongly, without a word */
     const config_setting_t *dim = config_lookup(cfg, "dimension");
-    def->dim = 3;
-    if (dim && (config_setting_type(dim) != CONFIG_TYPE_INT ||
-                (config_setting_get_int(dim) != 2 && config_setting_get_int(dim) != 3)))
+    if (!dim)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: 'dimension' is missing: give dimension = 2; "
+                           "(the plane x-y, y up) or dimension = 3;", sc->path);
+    if (config_setting_type(dim) != CONFIG_TYPE_INT ||
+        (config_setting_get_int(dim) != 2 && config_setting_get_int(dim) != 3))
         return gr_diag_set(d, GR_ERR_INVALID, "%s: dimension must be 2 or 3", WHERE(dim));
-    if (dim)
-        def->dim = config_setting_get_int(dim);
+    def->dim = config_setting_get_int(dim);
     const config_setting_t *root = config_root_setting(cfg);
     if ((rc = gr_sc_vector(sc, root, "gravity", def->dim, def->gravity, d)))
         return rc;
@@ -257,9 +259,9 @@ static int read_stage(const gr_scenario *sc, const config_setting_t *g, gr_stage
     st->has_delete_above = da != NULL;
     if (!rc)
         rc = gr_sc_number(sc, g, "delete_above", -1e300, 1e300, &st->delete_above, d);
-    double layers = 0;
+    long long layers = 0;
     if (!rc)
-        rc = gr_sc_number(sc, g, "layers", 0, 1000, &layers, d);
+        rc = gr_sc_count(sc, g, "layers", 0, 1000, &layers, d);
     st->layers = (int)layers;
     st->walls = config_setting_get_member(g, "walls");
     if (!rc)
@@ -278,11 +280,15 @@ static int read_stages(gr_run *run, gr_diag *d)
     run->stages = calloc((size_t)(n ? n : 1), sizeof *run->stages);
     if (!run->stages)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-    if (n == 0) {   /* one stage from time.duration */
+    if (n == 0) {   /* one stage from time.duration, which is then required */
+        const config_setting_t *t = config_lookup(&sc->cfg, "time");
         run->nstages = 1;
         run->stages[0].name = strdup("run");
-        return gr_sc_number(sc, config_lookup(&sc->cfg, "time"), "duration", 0, 1e300,
-                            &run->stages[0].duration, d);
+        if (!run->stages[0].name)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+        /* an embedding program may step the engine itself; gr_run_execute refuses it */
+        run->no_plan = !t || !config_setting_get_member(t, "duration");
+        return gr_sc_number(sc, t, "duration", 0, 1e300, &run->stages[0].duration, d);
     }
     for (int k = 0; k < n; k++) {
         run->nstages = k + 1;
@@ -462,7 +468,8 @@ int gr_run_build(gr_run *run, gr_diag *d)
     }
     if ((rc = make_engine(run, &sp, d)))
         return rc;
-    rc = gr_generate_particles(run->sc, run->sim, mats, run->nmats, run->dim, d);
+    rc = gr_generate_particles(run->sc, run->sim, mats, run->nmats, run->dim,
+                               run->opt.progress ? run->log : NULL, d);
     if (!rc)
         rc = read_neighbor(run->sc, &sp, d);
     if (!rc)

@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define WHERE(s) gr_sc_where(gc->sc, (s), where, sizeof where)
 
@@ -18,6 +19,7 @@ typedef struct gen_ctx {
     gr_sim *sim;
     const gr_material *mats;
     int nmats, dim;
+    FILE *log;                 /* progress of a long placement; NULL: quiet */
 } gen_ctx;
 
 typedef struct gen {
@@ -27,6 +29,18 @@ typedef struct gen {
     double v[3], w[3];
     double seed;
 } gen;
+
+/* a whole number (count, seed, layer, attempts) checked on its true value, kept in a double;
+ * *out unchanged when absent */
+static int whole(const gen_ctx *gc, const config_setting_t *g, const char *key, double lo,
+                 double hi, double *out, gr_diag *d)
+{
+    long long v = 0;
+    int rc = gr_sc_count(gc->sc, g, key, lo, hi, &v, d);
+    if (!rc && config_setting_get_member(g, key))
+        *out = (double)v;
+    return rc;
+}
 
 static int add(const gen_ctx *gc, const gen *g, const double *x, double r, gr_diag *d)
 {
@@ -108,13 +122,60 @@ static int overlaps(const gen_ctx *gc, const place_grid *g, const double *x, dou
     return 0;
 }
 
+/* The fraction of the region (area in 2D, volume in 3D) the grains would fill, from the
+ * mean r^2 or r^3 of the uniform radius distribution. A random sequential fill of equal
+ * grains jams at 0.547 (discs) and 0.38 (spheres), a spread of radii a little denser, and
+ * it slows down long before: beyond FILL_MAX it would only spin through count x attempts
+ * tries (a million grains in a small box ran silently for a long time; 0.57 in 2D took
+ * 30 s to fail). */
+#define FILL_MAX_2D 0.56
+#define FILL_MAX_3D 0.40
+static int check_fill(const gen_ctx *gc, const config_setting_t *g, const gen *ge, double count,
+                      gr_diag *d)
+{
+    char where[600];
+    double a = ge->rmin, b = ge->rmax, region = 1;
+    for (int k = 0; k < gc->dim; k++)
+        region *= ge->hi[k] - ge->lo[k];
+    double grain = gc->dim == 2 ? M_PI * (a * a + a * b + b * b) / 3
+                                : M_PI / 3 * (a + b) * (a * a + b * b);
+    double fill = count * grain / region, max = gc->dim == 2 ? FILL_MAX_2D : FILL_MAX_3D;
+    if (fill > max)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: %.0f particles of radius %g to %g m would "
+                           "fill %.3g of the region's %s; a random fill jams below %.2f (enlarge "
+                           "the region, lower count, or use generator = \"lattice\")", WHERE(g),
+                           count, a, b, fill, gc->dim == 2 ? "area" : "volume", max);
+    return GR_OK;
+}
+
+/* a line every 5 s once a placement has taken 2 s, so a long one is seen to progress */
+static void placement_progress(const gen_ctx *gc, size_t placed, size_t want, size_t tries,
+                               double *t0, double *last)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    double now = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    if (*t0 == 0) {   /* the first line at 2 s, then every 5 s */
+        *t0 = now;
+        *last = now - 3;
+    }
+    if (!gc->log || now - *t0 < 2 || now - *last < 5)
+        return;
+    *last = now;
+    fprintf(gc->log, "granite: placing particles: %zu of %zu after %zu tries (%.0f s)\n",
+            placed, want, tries, now - *t0);
+    fflush(gc->log);
+}
+
 static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
 {
     char where[600];
     double count = 0, attempts = 100;
-    int rc = gr_sc_number(gc->sc, g, "count", 1, 1e8, &count, d);
+    int rc = whole(gc, g, "count", 1, 1e8, &count, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "attempts", 1, 1e6, &attempts, d);
+        rc = whole(gc, g, "attempts", 1, 1e6, &attempts, d);
+    if (!rc)
+        rc = check_fill(gc, g, ge, count, d);
     if (rc)
         return rc;
     int dim = gc->dim;
@@ -139,8 +200,10 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
         pg.head[c] = -1;
     gsl_rng_set(rng, (unsigned long)ge->seed);
     size_t placed = 0, tries = 0, max_tries = (size_t)(attempts * (double)want);
+    double t0 = 0, shown = 0;
     while (placed < want && tries < max_tries) {
-        tries++;
+        if (!(tries++ & 0xffff))
+            placement_progress(gc, placed, want, tries, &t0, &shown);
         double r = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng), x[3] = {0};
         for (int a = 0; a < dim; a++)
             x[a] = ge->lo[a] + r + (ge->hi[a] - ge->lo[a] - 2 * r) * gsl_rng_uniform(rng);
@@ -169,7 +232,7 @@ static int gen_lattice(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr
     double spacing = 2 * ge->rmax, count = 1e300, jitter = 0;
     int rc = gr_sc_number(gc->sc, g, "spacing", 1e-300, 1e300, &spacing, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "count", 1, 1e9, &count, d);
+        rc = whole(gc, g, "count", 1, 1e9, &count, d);
     if (!rc)
         rc = gr_sc_number(gc->sc, g, "jitter", 0, 1, &jitter, d);
     if (rc)
@@ -355,9 +418,9 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (!rc)
         rc = gr_sc_material(gc->sc, g, gc->mats, gc->nmats, &ge.mat, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "seed", 0, 4294967295.0, &ge.seed, d);
+        rc = whole(gc, g, "seed", 0, 4294967295.0, &ge.seed, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "layer", 0, 1e6, &layer, d);
+        rc = whole(gc, g, "layer", 0, 1e6, &layer, d);
     ge.layer = (int)layer;
     if (!rc)
         rc = gr_sc_vector(gc->sc, g, "velocity", gc->dim, ge.v, d);
@@ -393,9 +456,9 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
 }
 
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, gr_diag *d)
+                          int nmats, int dim, FILE *log, gr_diag *d)
 {
-    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim};
+    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim, .log = log};
     const config_setting_t *ps = config_lookup(&sc->cfg, "particles");
     int n = ps ? config_setting_length(ps) : 0;
     for (int k = 0; k < n; k++) {

@@ -30,6 +30,16 @@ int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options 
     return GR_OK;
 }
 
+int gr_run_validate(const gr_run *run, gr_diag *d)
+{
+    if (run->no_plan) {
+        const config_setting_t *ss = config_lookup(&run->sc->cfg, "stages");
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: nothing to run: give time.duration (s) or a "
+                           "stages list%s", run->sc->path, ss ? " (stages is empty)" : "");
+    }
+    return GR_OK;
+}
+
 void gr_run_destroy(gr_run *run)
 {
     if (!run)

@@ -5,6 +5,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,6 +40,8 @@ static config_setting_t *child(config_setting_t *parent, const char *seg)
     return NULL;
 }
 
+/* the type a --set value has by its text; integers beyond 32 bits are 64-bit settings, and
+ * beyond 64 bits numbers, so that the reader's range check sees the true value */
 static int parse_value_type(const char *v)
 {
     if (v[0] == '[')
@@ -47,13 +50,35 @@ static int parse_value_type(const char *v)
         return CONFIG_TYPE_BOOL;
     char *end;
     errno = 0;
-    strtol(v, &end, 10);
-    if (*v && !*end && !errno)
-        return CONFIG_TYPE_INT;
+    long long x = strtoll(v, &end, 10);
+    if (*v && !*end)
+        return errno ? CONFIG_TYPE_FLOAT : x < INT_MIN || x > INT_MAX ? CONFIG_TYPE_INT64
+                                                                      : CONFIG_TYPE_INT;
     strtod(v, &end);
     if (*v && !*end)
         return CONFIG_TYPE_FLOAT;
     return CONFIG_TYPE_STRING;
+}
+
+/* a setting's type in the words of a message */
+static const char *type_words(int t)
+{
+    switch (t) {
+    case CONFIG_TYPE_INT:
+    case CONFIG_TYPE_INT64: return "an integer";
+    case CONFIG_TYPE_FLOAT: return "a number";
+    case CONFIG_TYPE_BOOL: return "true or false";
+    case CONFIG_TYPE_STRING: return "a string";
+    case CONFIG_TYPE_ARRAY: return "an array [a, b, ...]";
+    case CONFIG_TYPE_LIST: return "a list";
+    case CONFIG_TYPE_GROUP: return "a group";
+    default: return "a value";
+    }
+}
+
+static bool is_number_type(int t)
+{
+    return t == CONFIG_TYPE_INT || t == CONFIG_TYPE_INT64 || t == CONFIG_TYPE_FLOAT;
 }
 
 /* "[1, 2.5, 3]": replaces the elements of an array or list with these numbers */
@@ -80,20 +105,49 @@ static int assign_list(config_setting_t *s, const char *v)
     return *p == ']' && p[1] == 0;
 }
 
-/* assign text to s keeping the type the file gave it where the text allows */
-static int assign(config_setting_t *s, const char *v)
+/* A group member of another type in place of s (libconfig cannot change a setting's type):
+ * the value then has no line of the file, and messages say "(--set)". NULL in a list. */
+static config_setting_t *retype(config_setting_t *s, int type)
 {
+    config_setting_t *parent = config_setting_parent(s);
+    const char *name = config_setting_name(s);
+    char keep[256];
+    if (!parent || !name || !config_setting_is_group(parent) || strlen(name) >= sizeof keep)
+        return NULL;
+    snprintf(keep, sizeof keep, "%s", name);
+    if (!config_setting_remove(parent, keep))
+        return NULL;
+    return config_setting_add(parent, keep, type);
+}
+
+/* assign text to *s keeping the type the file gave it where the text allows; a number may
+ * replace "auto" and "auto" a number (the keys that take either, such as time.step, say
+ * which they accept), and a 64-bit integer a 32-bit one */
+static int assign(config_setting_t **sp, const char *v)
+{
+    config_setting_t *s = *sp;
     if (v[0] == '[')
         return assign_list(s, v);
     int t = parse_value_type(v);
     int have = config_setting_type(s);
-    if (have == CONFIG_TYPE_FLOAT && t == CONFIG_TYPE_INT)
+    if ((have == CONFIG_TYPE_STRING && is_number_type(t) &&
+         !strcmp(config_setting_get_string(s), "auto")) ||
+        (is_number_type(have) && t == CONFIG_TYPE_STRING && !strcmp(v, "auto")) ||
+        (have == CONFIG_TYPE_INT && t == CONFIG_TYPE_INT64)) {
+        if (!(s = *sp = retype(s, t)))
+            return 0;
+        have = t;
+    }
+    if (have == CONFIG_TYPE_INT64 && t == CONFIG_TYPE_INT)
+        t = CONFIG_TYPE_INT64;
+    if (have == CONFIG_TYPE_FLOAT && (t == CONFIG_TYPE_INT || t == CONFIG_TYPE_INT64))
         t = CONFIG_TYPE_FLOAT;
     if (have != t)
         return 0;
     switch (t) {
     case CONFIG_TYPE_BOOL: return config_setting_set_bool(s, !strcmp(v, "true"));
-    case CONFIG_TYPE_INT: return config_setting_set_int(s, (int)strtol(v, NULL, 10));
+    case CONFIG_TYPE_INT: return config_setting_set_int(s, (int)strtoll(v, NULL, 10));
+    case CONFIG_TYPE_INT64: return config_setting_set_int64(s, strtoll(v, NULL, 10));
     case CONFIG_TYPE_FLOAT: return config_setting_set_float(s, strtod(v, NULL));
     default: return config_setting_set_string(s, v);
     }
@@ -125,11 +179,59 @@ static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
         s = c;
         prev = seg;
     }
-    if ((config_setting_is_aggregate(s) && val[0] != '[') || !assign(s, val))
-        return gr_diag_set(d, GR_ERR_INVALID,
-                           "%s:%u: --set '%s': value '%s' does not fit the setting's type",
-                           sc->path, config_setting_source_line(s), kv, val);
+    int have = config_setting_type(s), t = parse_value_type(val);
+    unsigned line = config_setting_source_line(s);
+    if ((config_setting_is_aggregate(s) && val[0] != '[') || !assign(&s, val)) {
+        if (have == CONFIG_TYPE_INT && t == CONFIG_TYPE_INT64)
+            return gr_diag_set(d, GR_ERR_INVALID, "%s:%u: --set '%s': value '%s' is beyond "
+                               "the 32-bit integers a list element holds", sc->path, line, kv,
+                               val);
+        return gr_diag_set(d, GR_ERR_INVALID, "%s:%u: --set '%s': value '%s' does not fit the "
+                           "setting's type: '%s' is %s there, the value is %s", sc->path, line,
+                           kv, val, prev, type_words(have),
+                           t == CONFIG_TYPE_ARRAY ? "a list of numbers" : type_words(t));
+    }
     return GR_OK;
+}
+
+/* libconfig's error in the words of a message: its line, and for a syntax error the column
+ * and token found again in the text (text.c) */
+static int read_error(const gr_scenario *sc, const char *src, gr_diag *d)
+{
+    const char *file = config_error_file(&sc->cfg), *what = config_error_text(&sc->cfg);
+    int line = config_error_line(&sc->cfg);
+    char at[200];
+    if (file)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s:%d: %s (included from %s)", file, line,
+                           what, sc->path);
+    if (strcmp(what, "syntax error"))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s:%d: %s", sc->path, line, what);
+    if (gr_sc_syntax_where(src, line, at, sizeof at))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s:%s", sc->path, at);
+    const char *p = src;
+    for (int k = 1; k < line && p; k++)
+        p = (p = strchr(p, '\n')) ? p + 1 : NULL;
+    int n = p ? (int)strcspn(p, "\n") : 0;
+    return gr_diag_set(d, GR_ERR_INVALID, "%s:%d: syntax error in: %.*s", sc->path, line,
+                       n < 100 ? n : 100, p ? p : "");
+}
+
+/* the text libconfig reads: the file's (or the caller's), its @include files checked and
+ * its wide integers marked (text.c) */
+static int parse_text(gr_scenario *sc, const char *text, gr_diag *d)
+{
+    char *own = NULL, *wide = NULL;
+    int rc = text ? GR_OK : gr_sc_text_read(sc->path, &own, d);
+    const char *src = text ? text : own;
+    if (!rc)
+        rc = gr_sc_text_includes(sc->path, src, d);
+    if (!rc)
+        rc = gr_sc_text_widen(sc->path, src, &wide, d);
+    if (!rc && !config_read_string(&sc->cfg, wide))
+        rc = read_error(sc, src, d);
+    free(wide);
+    free(own);
+    return rc;
 }
 
 int gr_scenario_load(const char *path, const char *text, const char *const *sets, int nsets,
@@ -142,23 +244,12 @@ int gr_scenario_load(const char *path, const char *text, const char *const *sets
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     }
     config_init(&sc->cfg);
-    int ok = text ? config_read_string(&sc->cfg, text) : config_read_file(&sc->cfg, path);
-    if (!ok) {
-        int io = config_error_type(&sc->cfg) == CONFIG_ERR_FILE_IO;
-        if (io)
-            gr_diag_set(d, GR_ERR_IO, "%s: cannot read scenario: %s", path, strerror(errno));
-        else
-            gr_diag_set(d, GR_ERR_INVALID, "%s:%d: syntax error: %s", path,
-                        config_error_line(&sc->cfg), config_error_text(&sc->cfg));
+    int rc = parse_text(sc, text, d);
+    for (int k = 0; !rc && k < nsets; k++)
+        rc = apply_set(sc, sets[k], d);
+    if (rc) {
         gr_scenario_free(sc);
-        return d->status;
-    }
-    for (int k = 0; k < nsets; k++) {
-        int rc = apply_set(sc, sets[k], d);
-        if (rc) {
-            gr_scenario_free(sc);
-            return rc;
-        }
+        return rc;
     }
     *out = sc;
     return GR_OK;
@@ -176,6 +267,25 @@ void gr_scenario_free(gr_scenario *sc)
 /* ---- accessors ------------------------------------------------------------------------ */
 
 #define WHERE(s) gr_sc_where(sc, (s), where, sizeof where)
+
+/* what a setting holds, for "must be a number (got ...)" */
+static const char *given(const config_setting_t *c, char *buf, size_t n)
+{
+    int t = config_setting_type(c);
+    if (t == CONFIG_TYPE_STRING)
+        snprintf(buf, n, "the string \"%.60s\"", config_setting_get_string(c));
+    else if (t == CONFIG_TYPE_BOOL)
+        snprintf(buf, n, "%s", config_setting_get_bool(c) ? "true" : "false");
+    else if (t == CONFIG_TYPE_FLOAT)
+        snprintf(buf, n, "%.17g", config_setting_get_float(c));
+    else if (t == CONFIG_TYPE_INT || t == CONFIG_TYPE_INT64)
+        snprintf(buf, n, "%lld", config_setting_get_int64(c));
+    else if (config_setting_is_aggregate(c))
+        snprintf(buf, n, "%s of %d", type_words(t), config_setting_length(c));
+    else
+        snprintf(buf, n, "%s", type_words(t));
+    return buf;
+}
 
 int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *known,
                const char *who, gr_diag *d)
@@ -216,8 +326,10 @@ int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *k
     if (!c)
         return GR_OK;
     double x;
+    char got[100];
     if (!gr_setting_number(c, &x) || !isfinite(x))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a number", WHERE(c), key);
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a number (got %s)", WHERE(c),
+                           key, given(c, got, sizeof got));
     if (x < lo || x > hi)
         return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be in [%g, %g] (got %g)",
                            WHERE(c), key, lo, hi, x);
@@ -233,8 +345,10 @@ int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *ke
     if (!c)
         return GR_OK;
     double x;
+    char got[100];
     if (!gr_setting_number(c, &x) || !isfinite(x) || x != floor(x))
-        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a whole number", WHERE(c), key);
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a whole number (got %s)",
+                           WHERE(c), key, given(c, got, sizeof got));
     if (x < lo || x > hi)
         return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be in [%.0f, %.0f] (got %.17g)",
                            WHERE(c), key, lo, hi, x);
@@ -249,13 +363,16 @@ int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *k
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
     if (!c)
         return GR_OK;
+    char got[100];
     if (!config_setting_is_aggregate(c) || config_setting_length(c) != n)
-        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a list of %d numbers",
-                           WHERE(c), key, n);
-    for (int k = 0; k < n; k++)
-        if (!gr_setting_number(config_setting_get_elem(c, (unsigned)k), &out[k]))
-            return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' element %d is not a number",
-                               WHERE(c), key, k);
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be a list of %d numbers (got %s)",
+                           WHERE(c), key, n, given(c, got, sizeof got));
+    for (int k = 0; k < n; k++) {
+        const config_setting_t *e = config_setting_get_elem(c, (unsigned)k);
+        if (!gr_setting_number(e, &out[k]))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' element %d is not a number (got "
+                               "%s)", WHERE(c), key, k, given(e, got, sizeof got));
+    }
     return GR_OK;
 }
 
@@ -266,8 +383,10 @@ int gr_sc_bool(const gr_scenario *sc, const config_setting_t *g, const char *key
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
     if (!c)
         return GR_OK;
+    char got[100];
     if (config_setting_type(c) != CONFIG_TYPE_BOOL)
-        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be true or false", WHERE(c), key);
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: '%s' must be true or false (got %s)",
+                           WHERE(c), key, given(c, got, sizeof got));
     *out = config_setting_get_bool(c);
     return GR_OK;
 }

@@ -17,6 +17,18 @@ struct gr_scenario {
     char *path;
 };
 
+/* ---- the scenario's text (text.c) ---------------------------------------------------- */
+/* the whole file; a folder, a special file or binary data refused in words */
+int gr_sc_text_read(const char *path, char **text, gr_diag *d);
+/* every @include names a regular file (libconfig exits the process on a folder) */
+int gr_sc_text_includes(const char *path, const char *text, gr_diag *d);
+/* the text with an L after each integer beyond 32 bits, which libconfig would cut to its
+ * low 32 bits; beyond 64 bits an error */
+int gr_sc_text_widen(const char *path, const char *text, char **out, gr_diag *d);
+/* "LINE:COL: syntax error at TOKEN (expected ...)" into buf when the grammar stops at
+ * libconfig's line; false when it does not (buf untouched) */
+bool gr_sc_syntax_where(const char *text, int line, char *buf, size_t n);
+
 /* ---- accessors on the scenario: every value checked, its file and line in messages ---- */
 const char *gr_sc_where(const gr_scenario *sc, const config_setting_t *s, char *buf, size_t n);
 /* refuse keys a group does not know (known: comma-separated), listing those it does */
@@ -39,8 +51,9 @@ int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_ma
                    int nmats, int *out, gr_diag *d);
 
 /* ---- particle generators (generate.c) ------------------------------------------------- */
+/* log: where a long placement reports its progress (NULL: quiet) */
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, gr_diag *d);
+                          int nmats, int dim, FILE *log, gr_diag *d);
 
 /* ---- the run -------------------------------------------------------------------------- */
 typedef struct gr_stage {
@@ -76,6 +89,7 @@ struct gr_run {
     int nstages, stage;
     double stage_t0;
     bool any_stage_walls;      /* some stage overrides wall parameters */
+    bool no_plan;              /* neither time.duration nor stages: nothing to execute */
     /* output: read when the run is made, written as it goes */
     double out_every, next_out, last_out;
     bool wrote_out;            /* an output instant was written, at last_out */

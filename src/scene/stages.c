@@ -382,6 +382,22 @@ static double clock_s(clockid_t id)
 
 static double now(void) { return clock_s(CLOCK_MONOTONIC); }
 
+/* "HH:MM:SS", "12d 03:04:05", or "> 10000 days" (a stiff scene's estimate of years once
+ * overflowed the int hours and printed negative times) */
+static const char *eta_text(double eta, char *buf, size_t n)
+{
+    if (!(eta < 1e4 * 86400.0)) {
+        snprintf(buf, n, "> 10000 days");
+        return buf;
+    }
+    long s = (long)(eta > 0 ? eta : 0), days = s / 86400;
+    if (days)
+        snprintf(buf, n, "%ldd %02ld:%02ld:%02ld", days, s / 3600 % 24, s / 60 % 60, s % 60);
+    else
+        snprintf(buf, n, "%02ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+    return buf;
+}
+
 static void progress(gr_run *run, double *last, long *last_step, bool final)
 {
     double t = now();
@@ -392,12 +408,12 @@ static void progress(gr_run *run, double *last, long *last_step, bool final)
     long step = gr_sim_steps(sim);
     double rate = (double)(step - *last_step) / fmax(t - *last, 1e-9);
     double left = (st->duration - (gr_sim_time(sim) - run->stage_t0)) / gr_sim_dt(sim);
-    double eta = rate > 0 ? left / rate : 0;
+    char eta[40];
     fprintf(run->log, "%sstage %s  t = %.4f s  step %ld  %.3g steps/s  %.3g particle-steps/s"
-            "  %zu contacts  ETA %02d:%02d:%02d%s", run->opt.progress == 2 ? "\r" : "",
+            "  %zu contacts  ETA %s%s", run->opt.progress == 2 ? "\r" : "",
             st->name, gr_sim_time(sim), step, rate, rate * (double)gr_sim_count(sim),
-            gr_sim_contact_count(sim), (int)(eta / 3600), (int)fmod(eta / 60, 60),
-            (int)fmod(eta, 60), run->opt.progress == 2 && !final ? "   " : "\n");
+            gr_sim_contact_count(sim), eta_text(rate > 0 ? left / rate : 0, eta, sizeof eta),
+            run->opt.progress == 2 && !final ? "   " : "\n");
     fflush(run->log);
     *last = t;
     *last_step = step;
@@ -451,7 +467,9 @@ static int run_stage(gr_run *run, gr_diag *d)
 int gr_run_execute(gr_run *run, gr_diag *d)
 {
     run->last_ckpt = run->resumed ? run->last_ckpt : -1;
-    int rc = gr_sim_steps(run->sim) == 0 && !run->resumed ? gr_run_cache_load(run, d) : GR_OK;
+    int rc = gr_run_validate(run, d);
+    if (!rc && gr_sim_steps(run->sim) == 0 && !run->resumed)
+        rc = gr_run_cache_load(run, d);
     if (!rc)
         rc = open_outputs(run, d);
     for (; !rc && run->stage < run->nstages; run->stage++)

@@ -108,9 +108,10 @@ static const error_case cases[] = {
      "unknown material 'rubber' (defined: glass)"},
     {L_PARTICLES, "particles = ( { generator = \"poisson\"; r = [0.005]; } );",
      "unknown generator 'poisson' (known: random, lattice, points, file)"},
-    /* libconfig's own syntax errors keep their line */
-    {L_ROLLING, "  rolling = { law = \"a\"; mu_r = ; };", "syntax error"},
-    {L_GRAVITY, "gravity = [0.0, -9.81;", "syntax error"},
+    /* libconfig's own syntax errors keep their line, and gain the column and token */
+    {L_ROLLING, "  rolling = { law = \"a\"; mu_r = ; };",
+     ":33: syntax error at ';' (expected a value)"},
+    {L_GRAVITY, "gravity = [0.0, -9.81;", ":22: syntax error at ';' (expected ',' or ']')"},
 };
 
 static void errors_name_file_and_line(void **state)
@@ -122,7 +123,7 @@ static void errors_name_file_and_line(void **state)
         int rc = check_text(scene(c->line, c->text), path, sizeof path, &out);
         print_message("line %d -> exit %d: %s", c->line + 1, rc, out);
         assert_int_equal(rc, EXIT_INPUT);
-        snprintf(want, sizeof want, "granite: error: %s:%d: ", path, c->line + 1);
+        snprintf(want, sizeof want, "granite: error: %s:%d:", path, c->line + 1);
         assert_has(out, want);
         assert_has(out, c->expect);
         /* named once: a message that repeats its file is noise */
@@ -196,7 +197,8 @@ static void api_reports_status_and_where(void **state)
     memset(&d, 0, sizeof d);
     rc = t_sim_try(&t, scene(L_GRAVITY, "gravity = [0.0, -9.81;"), &d);
     assert_int_equal(rc, GR_ERR_INVALID);
-    snprintf(want, sizeof want, "test.cfg:%d: syntax error", L_GRAVITY + 1);
+    snprintf(want, sizeof want, "test.cfg:%d:22: syntax error at ';' (expected ',' or ']')",
+             L_GRAVITY + 1);
     assert_has(d.msg, want);
     t_sim_close(&t);
 }

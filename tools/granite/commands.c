@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <limits.h>
+#include <stdbool.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,11 +74,30 @@ typedef struct run_args {
     int force, quiet, threads;
 } run_args;
 
+/* the options that take a value, and what the value is, for "needs a value" */
+static const char *value_words(const char *opt)
+{
+    static const char *const words[][2] = {
+        {"--set", "key.path=value"}, {"-s", "key.path=value"}, {"-o", "an output folder"},
+        {"--out", "an output folder"}, {"--preset", "fast or paper"},
+        {"--threads", "a number of threads"}, {"--resume", "a run folder"}};
+    for (size_t k = 0; k < sizeof words / sizeof *words; k++)
+        if (!strcmp(opt, words[k][0]))
+            return words[k][1];
+    return NULL;
+}
+
 static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
 {
     for (int k = 1; k < argc; k++) {
         const char *s = argv[k];
-        if ((!strcmp(s, "--set") || !strcmp(s, "-s")) && k + 1 < argc) {
+        bool takes = value_words(s) && (strcmp(s, "--resume") || !strcmp(cmd, "run"));
+        if (takes && k + 1 >= argc) {   /* known, but its value is missing */
+            fprintf(stderr, "granite %s: option '%s' needs a value (%s)\n", cmd, s,
+                    value_words(s));
+            return EXIT_USAGE;
+        }
+        if (!strcmp(s, "--set") || !strcmp(s, "-s")) {
             if (a->nsets == MAX_SETS) {
                 fprintf(stderr, "granite %s: at most %d --set options\n", cmd, MAX_SETS);
                 return EXIT_USAGE;
@@ -86,9 +106,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
         } else if (!strncmp(s, "--set=", 6)) {
             if (a->nsets < MAX_SETS)
                 a->sets[a->nsets++] = s + 6;
-        } else if ((!strcmp(s, "-o") || !strcmp(s, "--out")) && k + 1 < argc) {
+        } else if (!strcmp(s, "-o") || !strcmp(s, "--out")) {
             a->out_dir = argv[++k];
-        } else if (!strcmp(s, "--preset") && k + 1 < argc) {
+        } else if (!strcmp(s, "--preset")) {
             const char *name = argv[++k];
             if (!strcmp(name, "paper")) {
                 /* the paper's stiffness; the scenario files are the fast preset */
@@ -99,13 +119,16 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
                         name);
                 return EXIT_USAGE;
             }
-        } else if (!strcmp(s, "--threads") && k + 1 < argc) {
-            a->threads = atoi(argv[++k]);
-            if (a->threads < 1) {
-                fprintf(stderr, "granite %s: --threads needs a positive number\n", cmd);
+        } else if (!strcmp(s, "--threads")) {
+            char *end;
+            long n = strtol(argv[++k], &end, 10);
+            if (*end || n < 1 || n > 1024) {
+                fprintf(stderr, "granite %s: --threads needs a number from 1 to 1024 (got "
+                        "'%s')\n", cmd, argv[k]);
                 return EXIT_USAGE;
             }
-        } else if (!strcmp(s, "--resume") && k + 1 < argc && !strcmp(cmd, "run")) {
+            a->threads = (int)n;
+        } else if (!strcmp(s, "--resume") && !strcmp(cmd, "run")) {
             a->resume = argv[++k];
         } else if (!strcmp(s, "--force")) {
             a->force = 1;
@@ -146,7 +169,7 @@ static int open_run(const run_args *a, const gr_run_options *opt, gr_registry **
     cli_report_problems(*reg);
     if (gr_scenario_load(path, text, a->sets, a->nsets, sc, &d))
         return cli_fail(&d);
-    if (gr_run_create(*sc, *reg, opt, run, &d))
+    if (gr_run_create(*sc, *reg, opt, run, &d) || gr_run_validate(*run, &d))
         return cli_fail(&d);
     return EXIT_OK;
 }
