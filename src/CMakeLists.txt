@@ -3,7 +3,7 @@
 # the shared library people use (only the gr_ functions of include/granite/ exported) and as
 # a static library with every symbol, for the white-box fuzz harnesses.
 set(GR_LIB_SOURCES
-  engine/chain.c engine/diag.c engine/guards.c engine/neighbor.c engine/pairs.c
+  engine/chain.c engine/diag.c engine/guards.c engine/initial.c engine/neighbor.c engine/pairs.c
   engine/particles.c engine/sim.c engine/state.c engine/step.c engine/threads.c engine/walls.c
   host/chain.c host/instance.c host/params.c host/registry.c
   io/cache.c io/checkpoint.c io/vtk.c io/walls_csv.c

@@ -74,6 +74,26 @@ typedef struct gr_sim_tuning {
 /* Last step of the assembly: buffers, worker threads, the first neighbour list. */
 int gr_sim_start(gr_sim *sim, const gr_sim_tuning *t, gr_diag *d);
 
+/* ---- the state before the first step (initial.c) -------------------------------------- */
+
+typedef struct gr_initial_limits {
+    double max_overlap;        /* of the smaller radius, between particles */
+} gr_initial_limits;
+
+/* what a refusal is about: particle ids (-1: none) and a wall index (-1: none) */
+typedef struct gr_initial_fault {
+    int32_t id[2];
+    int wall;
+} gr_initial_fault;
+
+/* After gr_sim_start, before any step: refuses (GR_ERR_INVALID, naming the particles) a
+ * state no run should start from: non-finite values or unusable radii, two particles at one
+ * centre, pairs overlapping by more than max_overlap of the smaller radius, a centre outside
+ * a wall (the boundary's outside()), and a speed that crosses the neighbour skin (or
+ * guards.max_travel of the radius) in one step. Reads only. */
+int gr_sim_check_initial(const gr_sim *sim, const gr_initial_limits *lim, gr_initial_fault *f,
+                         gr_diag *d);
+
 /* ---- what a stage loop does ----------------------------------------------------------- */
 
 /* One step whose closing work (the parallel reduction, the closing half kick) may wait for

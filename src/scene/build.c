@@ -64,7 +64,8 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
     const config_t *cfg = &sc->cfg;
     int rc = gr_sc_keys(sc, config_root_setting(cfg),
                         "dimension,gravity,materials,contact,walls,particles,time,neighbor,"
-                        "measure,output,stages,title,boundary,guards,study", "scenario", d);
+                        "measure,output,stages,title,boundary,guards,study,checks", "scenario",
+                        d);
     if (rc)
         return rc;
     /* required: a 2D scene read as 3D (the old default) runs, wrongly, without a word */
@@ -424,6 +425,41 @@ static int read_study(gr_run *run, gr_diag *d)
     return GR_OK;
 }
 
+/* checks = { initial = true; max_overlap = 0.1; }: the state before the first step is
+ * checked (src/engine/initial.c); initial = false is the opt-out for a scene meant so */
+static int read_checks(const gr_scenario *sc, bool *on, gr_initial_limits *lim, gr_diag *d)
+{
+    const config_setting_t *c = config_lookup(&sc->cfg, "checks");
+    *on = true;
+    lim->max_overlap = 0.1;
+    int rc = gr_sc_keys(sc, c, "initial,max_overlap", "checks", d);
+    if (!rc)
+        rc = gr_sc_bool(sc, c, "initial", on, d);
+    return rc ? rc : gr_sc_number(sc, c, "max_overlap", 0, 2.0, &lim->max_overlap, d);
+}
+
+/* the initial state's verdict, with where each particle named came from */
+static int check_initial(gr_run *run, gr_diag *d)
+{
+    bool on;
+    gr_initial_limits lim;
+    gr_initial_fault f;
+    int rc = read_checks(run->sc, &on, &lim, d);
+    if (rc || !on || !(rc = gr_sim_check_initial(run->sim, &lim, &f, d)))
+        return rc;
+    gr_diag_prefix(d, "%s: initial state", run->sc->path);
+    for (int k = 0; k < 2 && f.id[k] >= 0; k++) {
+        char where[4200];
+        size_t n = strlen(d->msg);
+        gr_sources_where(&run->src, f.id[k], where, sizeof where);
+        snprintf(d->msg + n, sizeof d->msg - n, "%s particle %d from %s", k ? "," : ";",
+                 f.id[k], where);
+    }
+    size_t n = strlen(d->msg);
+    snprintf(d->msg + n, sizeof d->msg - n, " (checks = { initial = false; } runs it anyway)");
+    return rc;
+}
+
 static void release_parts(scene_parts *sp)
 {
     gr_sim_def *def = &sp->def;
@@ -469,7 +505,7 @@ int gr_run_build(gr_run *run, gr_diag *d)
     if ((rc = make_engine(run, &sp, d)))
         return rc;
     rc = gr_generate_particles(run->sc, run->sim, mats, run->nmats, run->dim,
-                               run->opt.progress ? run->log : NULL, d);
+                               run->opt.progress ? run->log : NULL, &run->src, d);
     if (!rc)
         rc = read_neighbor(run->sc, &sp, d);
     if (!rc)
@@ -496,5 +532,7 @@ int gr_run_build(gr_run *run, gr_diag *d)
     sp.tune.threads = run->opt.threads;
     sp.tune.wall_full_scan = run->opt.wall_full_scan != 0;
     rc = gr_sim_start(run->sim, &sp.tune, d);
+    if (!rc)
+        rc = check_initial(run, d);
     return rc ? rc : read_study(run, d);
 }

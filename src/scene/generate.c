@@ -20,9 +20,12 @@ typedef struct gen_ctx {
     const gr_material *mats;
     int nmats, dim;
     FILE *log;                 /* progress of a long placement; NULL: quiet */
+    gr_sources *src;
 } gen_ctx;
 
 typedef struct gen {
+    int group;                 /* the index in the particles list */
+    long line;                 /* a file's line, or a point's index; -1 none */
     int mat, layer;
     double rmin, rmax;
     double lo[3], hi[3];
@@ -44,7 +47,33 @@ static int whole(const gen_ctx *gc, const config_setting_t *g, const char *key, 
 
 static int add(const gen_ctx *gc, const gen *g, const double *x, double r, gr_diag *d)
 {
+    gr_sources *s = gc->src;
+    if (s->n == s->cap) {
+        size_t cap = s->cap ? 2 * s->cap : 1024;
+        gr_psource *q = realloc(s->at, cap * sizeof *q);
+        if (!q)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory adding particles");
+        s->at = q;
+        s->cap = cap;
+    }
+    s->at[s->n++] = (gr_psource){g->group, (int32_t)g->line};
     return gr_sim_add_particle(gc->sim, x, r, g->mat, g->layer, g->v, g->w, d);
+}
+
+/* a radius and a centre a step can use (1e30 or 1e-300 m made NaN at the first step) */
+static const char *bad_particle(const double *x, double r, int dim, char *buf, size_t n)
+{
+    if (!(r >= GR_RADIUS_MIN && r <= GR_RADIUS_MAX)) {
+        snprintf(buf, n, "radius %g m is out of range [%g, %g] m", r, GR_RADIUS_MIN,
+                 GR_RADIUS_MAX);
+        return buf;
+    }
+    for (int a = 0; a < dim; a++)
+        if (!(fabs(x[a]) <= GR_COORD_MAX)) {
+            snprintf(buf, n, "coordinate %d is %g m, beyond %g m", a + 1, x[a], GR_COORD_MAX);
+            return buf;
+        }
+    return NULL;
 }
 
 static int read_radius(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
@@ -68,6 +97,9 @@ static int read_radius(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr
     if (!(ge->rmin > 0) || ge->rmax < ge->rmin)
         return gr_diag_set(d, GR_ERR_INVALID, "%s: radius must be > 0 with min <= max (got "
                            "%g, %g)", WHERE(r), ge->rmin, ge->rmax);
+    if (!(ge->rmin >= GR_RADIUS_MIN && ge->rmax <= GR_RADIUS_MAX))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: radius must be in [%g, %g] m (got %g, %g)",
+                           WHERE(r), GR_RADIUS_MIN, GR_RADIUS_MAX, ge->rmin, ge->rmax);
     return GR_OK;
 }
 
@@ -289,9 +321,13 @@ static int gen_points(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
         for (int a = 0; ws && a < nw; a++)
             ok &= gr_setting_number(config_setting_get_elem(ws, (unsigned)(k * nw + a)),
                                      &one.w[dim == 2 ? 2 : a]);
+        char why[160];
         if (!ok || !(r > 0))
             return gr_diag_set(d, GR_ERR_INVALID, "%s: point %d: values must be numbers and "
                                "r > 0", WHERE(g), k);
+        if (bad_particle(x, r, dim, why, sizeof why))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: point %d: %s", WHERE(g), k, why);
+        one.line = k;
         int rc = add(gc, &one, x, r, d);
         if (rc)
             return rc;
@@ -353,6 +389,9 @@ static int parse_csv_line(const gen_ctx *gc, char *s, const char *file, long lin
         snprintf(msg, sizeof msg, "radius must be > 0 (got %g)", val[dim]);
         return csv_error(d, file, line, msg);
     }
+    if (bad_particle(val, val[dim], dim, msg, sizeof msg))
+        return csv_error(d, file, line, msg);
+    one.line = line;
     return add(gc, &one, val, val[dim], d);
 }
 
@@ -374,6 +413,10 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
     if (!f)
         return gr_diag_set(d, GR_ERR_IO, "%s: cannot open particle file %s: %s", WHERE(g), path,
                            strerror(errno));
+    if (!(gc->src->file[ge->group] = strdup(path))) {
+        fclose(f);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
     char buf[1024];
     long line = 0;
     size_t before = gr_sim_count(gc->sim);
@@ -413,7 +456,7 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (!rc && !config_setting_lookup_string(g, "generator", &kind))
         rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particles need generator = \"random\", "
                          "\"lattice\", \"points\" or \"file\"", WHERE(g));
-    gen ge = {.seed = 1 + index};
+    gen ge = {.seed = 1 + index, .group = index, .line = -1};
     double layer = 0;
     if (!rc)
         rc = gr_sc_material(gc->sc, g, gc->mats, gc->nmats, &ge.mat, d);
@@ -456,15 +499,45 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
 }
 
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, FILE *log, gr_diag *d)
+                          int nmats, int dim, FILE *log, gr_sources *src, gr_diag *d)
 {
-    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim, .log = log};
+    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim, .log = log,
+                  .src = src};
     const config_setting_t *ps = config_lookup(&sc->cfg, "particles");
     int n = ps ? config_setting_length(ps) : 0;
+    src->scenario = sc->path;
+    if (!(src->file = calloc((size_t)n + 1, sizeof *src->file)))
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    src->ngroups = n;
     for (int k = 0; k < n; k++) {
         int rc = gen_one(&gc, config_setting_get_elem(ps, (unsigned)k), k, d);
         if (rc)
             return rc;
     }
     return GR_OK;
+}
+
+void gr_sources_free(gr_sources *s)
+{
+    for (int k = 0; s->file && k < s->ngroups; k++)
+        free(s->file[k]);
+    free(s->file);
+    free(s->at);
+    memset(s, 0, sizeof *s);
+}
+
+const char *gr_sources_where(const gr_sources *s, int32_t id, char *buf, size_t n)
+{
+    if (id < 0 || (size_t)id >= s->n) {
+        snprintf(buf, n, "?");
+        return buf;
+    }
+    gr_psource p = s->at[id];
+    if (p.group >= 0 && p.group < s->ngroups && s->file[p.group])
+        snprintf(buf, n, "%s:%d", s->file[p.group], p.line);
+    else if (p.line >= 0)
+        snprintf(buf, n, "%s particles.[%d] point %d", s->scenario, p.group, p.line);
+    else
+        snprintf(buf, n, "%s particles.[%d]", s->scenario, p.group);
+    return buf;
 }

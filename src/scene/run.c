@@ -54,6 +54,7 @@ void gr_run_destroy(gr_run *run)
         free(run->stages[k].name);
     free(run->stages);
     free(run->wall_group);
+    gr_sources_free(&run->src);
     free(run);
 }
 

@@ -51,9 +51,34 @@ int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_ma
                    int nmats, int *out, gr_diag *d);
 
 /* ---- particle generators (generate.c) ------------------------------------------------- */
-/* log: where a long placement reports its progress (NULL: quiet) */
+
+/* radii a step can use: the mass r^3 rho stays a normal double, the neighbour grid sane */
+#define GR_RADIUS_MIN 1e-9
+#define GR_RADIUS_MAX 1e6
+#define GR_COORD_MAX 1e12
+
+/* where each particle came from, by id (the order they were made in): its group in the
+ * particles list and, from a particle file, its line (from points, its index) */
+typedef struct gr_psource {
+    int32_t group;
+    int32_t line;
+} gr_psource;
+
+typedef struct gr_sources {
+    gr_psource *at;
+    size_t n, cap;
+    char **file;               /* per group: the particle file's path, or NULL */
+    int ngroups;
+    const char *scenario;
+} gr_sources;
+void gr_sources_free(gr_sources *s);
+/* "grains.csv:14", "particles.[0] point 3", "particles.[1] (random)" into buf */
+const char *gr_sources_where(const gr_sources *s, int32_t id, char *buf, size_t n);
+
+/* log: where a long placement reports its progress (NULL: quiet); src receives each
+ * particle's origin */
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, FILE *log, gr_diag *d);
+                          int nmats, int dim, FILE *log, gr_sources *src, gr_diag *d);
 
 /* ---- the run -------------------------------------------------------------------------- */
 typedef struct gr_stage {
@@ -107,6 +132,7 @@ struct gr_run {
     double loop_wall, loop_cpu, loop_psteps;   /* gr_run_loop_time */
     gr_obs obs[GR_MAX_OBSERVERS];
     int nobs;
+    gr_sources src;            /* where each particle came from, for messages */
 };
 
 /* build.c: the whole scenario read and checked, the engine built */

@@ -92,6 +92,7 @@ static void packing(int dim, double side, int outliers, uint64_t seed, int threa
     sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
     /* overlaps of up to 11 small radii are the point here, not a numerical accident */
     sb_add(&b, "guards = { check_every = 0; };\n");
+    sb_add(&b, "checks = { initial = false; };\n");   /* so is the initial overlap */
     sb_add(&b, "particles = ( { generator = \"points\"; ");
     sb_list(&b, "x", x, n * (size_t)dim);
     sb_list(&b, "r", r, n);
@@ -186,6 +187,7 @@ static void bound_rebuilds_when_comparing_would(void **state)
     sb_list(&b, "r", r, n);
     sb_list(&b, "v", v, 2 * n);
     sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    sb_add(&b, "checks = { initial = false; };\n");   /* random points overlap */
     t_sim one, many;
     t_sim_open_threads(&one, b.s, 1);
     t_sim_open_threads(&many, b.s, 1);

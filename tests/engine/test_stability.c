@@ -360,6 +360,9 @@ static void runaway_speed_stopped(void **state)
         "contact = { normal = { law = \"hertz\"; }; };\n"
         "particles = ( { generator = \"points\"; x = [0.0, 0.0, 1.0, 0.0]; "
         "r = [0.001, 0.001]; v = [100.0, 0.0, 0.0, 0.0]; } );\n"
+        /* the initial check would refuse it before step 0 (test_initial); the guard is
+         * what is tested here */
+        "checks = { initial = false; };\n"
         "time = { step = \"auto\"; };\n", NULL, 0);
     gr_diag d = {0};
     int rc = run_until_failure(t.sim, 1000, &d);

@@ -85,6 +85,7 @@ static const char *good_scene =
     "contact = { normal = { law = \"fx-good\"; k = 250.0; factor = 3; }; };\n"
     "particles = ( { generator = \"points\"; x = [0.0, 0.0, 0.009, 0.0];\n"
     "                r = [0.005, 0.005]; material = \"glass\"; } );\n"
+    "checks = { initial = false; };\n"   /* the overlap of 0.2 r is the contact tested */
     "time = { step = 1.0e-6; duration = 1.0e-5; };\n";
 
 static void good_params_reach_create(void **state)
@@ -399,7 +400,8 @@ static void silent_failure_stops_the_run(void **state)
     snprintf(env, sizeof env, "GRANITE_PLUGIN_PATH=%s", fx_dir("fx_silent_fail"));
     const char *scene = "dimension = 2;\ncontact = { normal = { law = \"silent_fail\"; }; };\n"
                         "particles = ( { generator = \"points\"; x = [0.0, 0.0, 0.009, 0.0]; "
-                        "r = [0.005, 0.005]; } );\ntime = { step = 1.0e-6; duration = 1.0e-5; };\n";
+                        "r = [0.005, 0.005]; } );\ntime = { step = 1.0e-6; duration = 1.0e-5; };\n"
+                        "checks = { initial = false; };\n";
     snprintf(args, sizeof args, "run '%s' -q -o '%s/out'", t_write("silent.cfg", scene),
              t_tmpdir());
     int rc = t_cli(env, args, &out);

@@ -355,6 +355,7 @@ static const char *behind_fmt =
     "          { name = \"BC\"; law = \"wall\"; point = [0.0, 0.0]; normal = [0.0, 1.0]; } );\n"
     "particles = ( { generator = \"points\"; x = [0.05, 0.005,  0.08, -0.02,  0.11, 0.005];\n"
     "  r = [0.005, 0.005, 0.005]; } );\n"
+    "checks = { initial = false; };\n"   /* behind the wall on purpose: escapes are tested */
     "%s\n"
     "time = { step = \"auto\"; duration = 0.01; };\n"
     "output = { every = 0.005; vtk = false; figures = false; };\n";
@@ -392,6 +393,7 @@ static void escaped_particle_stops_run(void **state)
         "particles = ( { generator = \"points\"; x = [0.0, 0.25]; r = [0.005];\n"
         "  v = [0.0, -100.0]; } );\n"
         "boundary = { check_every = 1; };\n"
+        "checks = { initial = false; };\n"   /* it would refuse the speed before step 0 */
         "time = { step = 1.0e-3; force = true; duration = 0.01; };\n"
         "output = { vtk = false; figures = false; };\n";
     char args[1024];
