@@ -521,6 +521,8 @@ int gr_run_build(gr_run *run, gr_diag *d)
     if (!rc)
         rc = read_stages(run, d);
     if (!rc)
+        rc = gr_run_check_stage_walls(run, d);
+    if (!rc)
         rc = read_guards(run->sc, &sp.tune, d);
     if (!rc)
         rc = read_output(run, d);

@@ -446,6 +446,34 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
     return rc;
 }
 
+/* A region reaching beyond a wall would put grains outside it, which the initial check
+ * then finds one grain at a time: the corners of the box the centres are drawn from must
+ * all be inside every wall (its outside() test). */
+static int region_inside_walls(const gen_ctx *gc, const config_setting_t *g, const gen *ge,
+                               gr_diag *d)
+{
+    char where[600];
+    int dim = gc->dim;
+    for (int w = 0; w < gr_sim_wall_count(gc->sim); w++) {
+        const gr_slot *sl = gr_sim_wall_slot(gc->sim, w);
+        const gr_boundary_ops *ops = sl->desc->extension(sl->self, GR_EXT_BOUNDARY);
+        for (int c = 0; ops && ops->outside && c < 1 << dim; c++) {
+            double x[3] = {0};
+            for (int a = 0; a < dim; a++)
+                x[a] = c >> a & 1 ? ge->hi[a] - ge->rmin : ge->lo[a] + ge->rmin;
+            if (ops->outside(sl->self, x, ge->rmin) != 1)
+                continue;
+            char at[100];
+            snprintf(at, sizeof at, dim == 3 ? "(%g, %g, %g)" : "(%g, %g)", x[0], x[1], x[2]);
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: the region reaches outside wall '%s' "
+                               "(a grain centred at %s would be behind it): min and max must "
+                               "lie inside the walls", WHERE(g), gr_sim_wall_name(gc->sim, w),
+                               at);
+        }
+    }
+    return GR_OK;
+}
+
 static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_diag *d)
 {
     char where[600];
@@ -485,6 +513,8 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
             if (ge.hi[a] - ge.lo[a] < 2 * ge.rmax)
                 return gr_diag_set(d, GR_ERR_INVALID, "%s: region is thinner than a particle "
                                    "along axis %d", WHERE(g), a);
+        if ((rc = region_inside_walls(gc, g, &ge, d)))
+            return rc;
     }
     if (!strcmp(kind, "random"))
         return gen_random(gc, g, &ge, d);

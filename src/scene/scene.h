@@ -139,6 +139,8 @@ struct gr_run {
 int gr_run_build(gr_run *run, gr_diag *d);
 /* stages.c: a stage's wall overrides on top of the walls' own values */
 int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d);
+/* every stage's overrides checked (names, values, the plugin's create) without applying them */
+int gr_run_check_stage_walls(gr_run *run, gr_diag *d);
 /* cache.c: the settled-packing cache of stages marked cache = true */
 int gr_run_cache_load(gr_run *run, gr_diag *d);
 int gr_run_cache_save(gr_run *run, int stage, gr_diag *d);

@@ -16,7 +16,8 @@
 
 /* A stage may change a wall's parameters (belts still while packing): the wall's values are
  * parsed again with the stage's given values on top, and the plugin is created anew. */
-static int override_wall(gr_run *run, int q, const config_setting_t *over, gr_diag *d)
+static int wall_instance(gr_run *run, int q, const config_setting_t *over, void **self,
+                         gr_value **vals, int *nvals, gr_diag *d)
 {
     char who[300], where[600];
     const gr_plugin *pl = gr_sim_wall_plugin(run->sim, q);
@@ -43,21 +44,26 @@ static int override_wall(gr_run *run, int q, const config_setting_t *over, gr_di
     gr_params p = {.spec = pl->params, .v = base, .n = nb, .dim = run->dim,
                    .normal_exponent = 1.5,
                    .where = WHERE(over ? over : run->wall_group[q])};
-    void *self = NULL;
-    rc = pl->create(&p, &self, d);
+    *self = NULL;
+    rc = pl->create(&p, self, d);
     if (rc) {
         gr_values_free(base, nb);
         return rc;
     }
-    gr_sim_wall_rebind(run->sim, q, self, base, nb);
+    *vals = base;
+    *nvals = nb;
     return GR_OK;
 }
 
-int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d)
+/* names first, so a typo is an error, not a no-op */
+static int stage_wall_names(const gr_run *run, const config_setting_t *over, gr_diag *d)
 {
     char where[600];
     int n = over ? config_setting_length(over) : 0;
-    for (int k = 0; k < n; k++) {   /* names first, so a typo is an error, not a no-op */
+    if (over && !config_setting_is_group(over))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: a stage's walls must be a group of walls by "
+                           "name (walls = { AB = { speed = 0.0; }; })", WHERE(over));
+    for (int k = 0; k < n; k++) {
         const config_setting_t *o = config_setting_get_elem(over, (unsigned)k);
         const char *name = config_setting_name(o);
         int found = 0;
@@ -67,11 +73,48 @@ int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag 
             return gr_diag_set(d, GR_ERR_INVALID, "%s: stage names unknown wall '%s'", WHERE(o),
                                name ? name : "?");
     }
+    return GR_OK;
+}
+
+int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d)
+{
+    int rc = stage_wall_names(run, over, d);
     /* each stage starts from the walls' own values: overrides do not leak into the next */
-    for (int q = 0; q < run->nwalls; q++) {
+    for (int q = 0; !rc && q < run->nwalls; q++) {
         const char *name = gr_sim_wall_name(run->sim, q);
-        int rc = override_wall(run, q, over ? config_setting_get_member(over, name) : NULL, d);
-        if (rc)
+        void *self;
+        gr_value *v;
+        int nv;
+        rc = wall_instance(run, q, over ? config_setting_get_member(over, name) : NULL, &self,
+                           &v, &nv, d);
+        if (!rc)
+            gr_sim_wall_rebind(run->sim, q, self, v, nv);
+    }
+    return rc;
+}
+
+/* every stage's overrides parsed and their plugins made (then dropped) when the run is
+ * created: a typo in the last stage's walls used to surface at that stage's start, after
+ * run.args, walls.csv and the checkpoint of an earlier run had been overwritten */
+int gr_run_check_stage_walls(gr_run *run, gr_diag *d)
+{
+    for (int k = 0; k < run->nstages; k++) {
+        const config_setting_t *over = run->stages[k].walls;
+        int rc = over ? stage_wall_names(run, over, d) : GR_OK;
+        for (int q = 0; !rc && over && q < run->nwalls; q++) {
+            const config_setting_t *o = config_setting_get_member(over,
+                                                                  gr_sim_wall_name(run->sim, q));
+            void *self;
+            gr_value *v;
+            int nv;
+            if (!o || (rc = wall_instance(run, q, o, &self, &v, &nv, d)))
+                continue;
+            const gr_plugin *pl = gr_sim_wall_plugin(run->sim, q);
+            if (pl->destroy)
+                pl->destroy(self);
+            gr_values_free(v, nv);
+        }
+        if (rc)   /* the message names the override's file and line */
             return rc;
     }
     return GR_OK;

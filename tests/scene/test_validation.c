@@ -334,6 +334,100 @@ static void impossible_fill_refused(void **state)
     free(out);
 }
 
+/* ---- the whole scenario before the first byte --------------------------------------- */
+
+/* every file of a folder, concatenated with its name (malloc'd): equal strings, equal
+ * folders */
+static char *folder_image(const char *dir)
+{
+    char cmd[2400], path[700];
+    snprintf(path, sizeof path, "%.600s.image", dir);
+    snprintf(cmd, sizeof cmd, "cd '%s' && for f in $(ls | sort); do echo \"== $f\"; "
+             "od -An -tx1 \"$f\"; done > '%s'", dir, path);
+    assert_int_equal(system(cmd), 0);
+    return t_read(path);
+}
+
+/* two stages with belt overrides; the loading stage's text is spliced in */
+static const char *staged(const char *loading_walls, const char *walls)
+{
+    static char buf[4096];
+    snprintf(buf, sizeof buf,
+             "dimension = 2;\n"
+             "gravity = [0.0, -9.81];\n"
+             "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+             "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; }; };\n"
+             "walls = ( %s );\n"
+             "particles = ( { generator = \"random\"; count = 20; min = [-0.05, 0.0];\n"
+             "  max = [0.05, 0.05]; radius = 0.002; seed = 3; } );\n"
+             "time = { step = \"auto\"; };\n"
+             "output = { every = 0.002; figures = false; };\n"
+             "stages = ( { name = \"settle\"; duration = 0.004;\n"
+             "             walls = { floor = { speed = 0.0; }; }; },\n"
+             "           { name = \"loading\"; duration = 0.004; %s } );\n",
+             walls ? walls : "{ name = \"floor\"; law = \"belt\"; point = [0.0, 0.0]; "
+                             "normal = [0.0, 1.0]; speed = 0.01; }",
+             loading_walls ? loading_walls : "");
+    return buf;
+}
+
+static void late_errors_found_before_writing(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *loading, *walls, *expect;
+    } bad[] = {
+        {"walls = { floor = { sped = 1.0; }; };", NULL,
+         "staged.cfg:12: boundary 'belt' (wall 'floor'): unknown parameter 'sped'"},
+        {"walls = { flor = { speed = 1.0; }; };", NULL, "staged.cfg:12: stage names unknown "
+                                                        "wall 'flor'"},
+        {"walls = { floor = { speed = \"fast\"; }; };", NULL, "'speed' must be a number"},
+        {"walls = { floor = { profile = \"zigzag\"; }; };", NULL, "staged.cfg:12: "},
+        {NULL, "{ name = \"floor\"; law = \"belt\"; point = [0.0, 0.0]; normal = [0.0, 1.0]; },"
+               " { name = \"floor\"; law = \"wall\"; point = [0.0, 0.1]; normal = [0.0, -1.0]; }",
+         "staged.cfg:5: two walls are named 'floor'"},
+    };
+    char dir[600], args[1400], *out;
+    snprintf(dir, sizeof dir, "%s/run", t_tmpdir());
+    snprintf(args, sizeof args, "run %s -o %s -q", t_write("staged.cfg", staged(NULL, NULL)),
+             dir);
+    assert_int_equal(t_cli("GRANITE_NO_CACHE=1", args, &out), EXIT_OK);
+    free(out);
+    char *before = folder_image(dir);
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        const char *cfg = t_write("staged.cfg", staged(bad[k].loading, bad[k].walls));
+        for (int run = 0; run < 2; run++) {
+            if (run)
+                snprintf(args, sizeof args, "run %s -o %s -q", cfg, dir);
+            else
+                snprintf(args, sizeof args, "check %s", cfg);
+            int rc = t_cli("GRANITE_NO_CACHE=1", args, &out);
+            print_message("%s %zu: exit %d: %s", run ? "run" : "check", k, rc, out);
+            assert_int_equal(rc, EXIT_INPUT);
+            assert_has(out, bad[k].expect);
+            free(out);
+        }
+        char *after = folder_image(dir);
+        assert_string_equal(before, after);   /* run.args, walls.csv, checkpoint untouched */
+        free(after);
+    }
+    free(before);
+}
+
+/* a random fill whose region reaches behind a wall is refused as such */
+static void region_outside_walls_refused(void **state)
+{
+    (void)state;
+    char *out;
+    const char *text = scene_with("particles = ( { generator = \"random\"; count = 20; "
+                                  "min = [-0.05, -0.02]; max = [0.05, 0.05]; radius = 0.002; } );",
+                                  NULL);
+    assert_int_equal(cli_on("check", "region.cfg", text, NULL, &out), EXIT_INPUT);
+    assert_has(out, "region.cfg:6: the region reaches outside wall 'floor' (a grain centred at "
+                    "(-0.048, -0.018) would be behind it)");
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -347,6 +441,8 @@ int main(void)
         cmocka_unit_test(dimension_and_duration_required),
         cmocka_unit_test(eta_of_a_stiff_scene),
         cmocka_unit_test(impossible_fill_refused),
+        cmocka_unit_test(late_errors_found_before_writing),
+        cmocka_unit_test(region_outside_walls_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
