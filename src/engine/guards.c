@@ -148,9 +148,8 @@ static int check_energy(gr_sim *sim, gr_diag *d)
     return GR_OK;
 }
 
-/* full: the scheduled check (guard_now), with speeds and energy; otherwise (before a
- * checkpoint) finiteness only, so a checkpoint neither changes the energy intervals nor
- * pre-empts the boundary's own escape check with a speed verdict */
+/* full: the scheduled check (guard_now), with speeds and energy; otherwise finiteness
+ * only */
 int gr_guard_state(gr_sim *sim, bool full, gr_diag *d)
 {
     if (sim->guard.every <= 0)
@@ -170,7 +169,61 @@ int gr_guard_state(gr_sim *sim, bool full, gr_diag *d)
     return GR_OK;
 }
 
-int gr_sim_check_state(gr_sim *sim, gr_diag *d)
+/* the pairs of the neighbour list within guards.max_overlap of the smaller radius */
+static int check_overlaps(const gr_sim *sim, gr_diag *d)
 {
-    return gr_guard_state(sim, false, d);
+    const gr_particles *p = &sim->p;
+    const gr_neigh *nb = &sim->nb;
+    for (size_t i = 0; i < nb->nrows && i < p->n; i++)
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
+            size_t j = (size_t)nb->j[k];
+            double r2 = 0, rmin = fmin(p->r[i], p->r[j]);
+            for (int a = 0; a < sim->dim; a++)
+                r2 += (p->x[a][i] - p->x[a][j]) * (p->x[a][i] - p->x[a][j]);
+            double delta = p->r[i] + p->r[j] - sqrt(r2);
+            if (delta <= sim->guard.max_overlap * rmin)
+                continue;
+            return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld (t = %g s): guard: particles %d and "
+                               "%d overlap by %.3g of the smaller radius (%g m; limit "
+                               "guards.max_overlap = %g): the time step is too large or the "
+                               "stiffness too low for this impact", sim->step, sim->time,
+                               p->id[i] < p->id[j] ? p->id[i] : p->id[j],
+                               p->id[i] < p->id[j] ? p->id[j] : p->id[i], delta / rmin, delta,
+                               sim->guard.max_overlap);
+        }
+    return GR_OK;
+}
+
+static int check_wall_totals(const gr_sim *sim, gr_diag *d)
+{
+    for (int w = 0; w < sim->nwalls; w++) {
+        const gr_wall_stats *st = &sim->walls[w].stats;
+        bool ok = isfinite(st->fn) && isfinite(st->ft) && isfinite(st->torque) &&
+                  isfinite(st->sigma_n) && isfinite(st->tau) && isfinite(st->height);
+        for (int a = 0; a < 3; a++)
+            ok &= isfinite(st->force[a]) != 0;
+        if (!ok)
+            return gr_diag_set(d, GR_ERR_NUMERIC, "step %ld (t = %g s): guard: the totals of "
+                               "wall '%s' are not finite (fn %g N, ft %g N)", sim->step,
+                               sim->time, sim->walls[w].name, st->fn, st->ft);
+    }
+    return GR_OK;
+}
+
+/* Before anything is written: the scheduled guards run every check_every steps, so the
+ * state at an output instant or a checkpoint may have gone bad since the last one (NaN,
+ * 1e185 N rows in walls.csv and a "good" checkpoint already blown up, with --force and a
+ * huge step). Reads only: no energy interval, no guard step, so writing changes nothing
+ * the scheduled guards see. */
+int gr_sim_check_output(const gr_sim *sim, gr_diag *d)
+{
+    if (sim->guard.every <= 0)
+        return GR_OK;
+    for (size_t i = 0; i < sim->p.n; i++) {
+        int rc = check_particle(sim, i, true, d);
+        if (rc)
+            return rc;
+    }
+    int rc = check_overlaps(sim, d);
+    return rc ? rc : check_wall_totals(sim, d);
 }

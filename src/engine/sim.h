@@ -104,9 +104,11 @@ void gr_sim_settle(gr_sim *sim);
 void gr_sim_positions_changed(gr_sim *sim);
 /* forces for the current state, unless they are already those of this state */
 int gr_sim_ensure_forces(gr_sim *sim, gr_diag *d);
-/* the particles' state is finite (before a checkpoint: a bad state never replaces a good
- * one); no speed or energy verdict, so a checkpoint changes nothing the guards measure */
-int gr_sim_check_state(gr_sim *sim, gr_diag *d);
+/* Before an output instant's files or a checkpoint are written (guards on): every particle
+ * finite and within guards.max_travel per step, every pair within guards.max_overlap, the
+ * wall totals finite; a failure is the guard's GR_ERR_NUMERIC, so a bad state never reaches
+ * a file or replaces a good checkpoint. Reads only (no energy interval). */
+int gr_sim_check_output(const gr_sim *sim, gr_diag *d);
 /* a settled packing is reordered in space once at a stage start (large scenes only) */
 int gr_sim_reorder(gr_sim *sim, gr_diag *d);
 /* tunnelled particles now: stop or delete, as the escape setting says */

@@ -140,7 +140,9 @@ static int write_output(gr_run *run, gr_diag *d)
     run->last_out = t;
     if (!run->opt.out_dir)
         return GR_OK;
-    int rc = run->csv ? gr_walls_csv_write(run->csv, run->sim, stage_label(run), d) : GR_OK;
+    int rc = gr_sim_check_output(run->sim, d);   /* the guards, before a byte is written */
+    if (!rc && run->csv)
+        rc = gr_walls_csv_write(run->csv, run->sim, stage_label(run), d);
     if (!rc && run->vtk)
         rc = gr_frames_write(&run->frames, run->sim, d);
     return rc;
@@ -213,12 +215,12 @@ void gr_run_clocks(const gr_run *run, int stage, gr_ckpt_run *c)
                        .frame_time = run->frames.time};
 }
 
-/* DIR/checkpoint.ckpt, after the particle guards: a bad state never replaces a good one */
+/* DIR/checkpoint.ckpt, after the guards: a bad state never replaces a good one */
 static int write_checkpoint(gr_run *run, gr_diag *d)
 {
     if (!run->opt.out_dir)
         return GR_OK;
-    int rc = gr_sim_check_state(run->sim, d);
+    int rc = gr_sim_check_output(run->sim, d);
     char path[4096];
     snprintf(path, sizeof path, "%s/checkpoint.ckpt", run->opt.out_dir);
     gr_ckpt_run c;

@@ -393,7 +393,8 @@ static void escaped_particle_stops_run(void **state)
         "particles = ( { generator = \"points\"; x = [0.0, 0.25]; r = [0.005];\n"
         "  v = [0.0, -100.0]; } );\n"
         "boundary = { check_every = 1; };\n"
-        "checks = { initial = false; };\n"   /* it would refuse the speed before step 0 */
+        "checks = { initial = false; };\n"   /* it would refuse the speed before step 0, */
+        "guards = { check_every = 0; };\n"   /* the travel guard at the first output */
         "time = { step = 1.0e-3; force = true; duration = 0.01; };\n"
         "output = { vtk = false; figures = false; };\n";
     char args[1024];

@@ -1,0 +1,143 @@
+/* What reaches a run's folder (issue #21): no non-finite value or guard-tripping state in
+ * walls.csv, the frames or the checkpoint, even with --force and a step far too large. */
+#include "support.h"
+#include "cli.h"
+
+#include <ctype.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+static void assert_has(const char *text, const char *part)
+{
+    if (!strstr(text, part))
+        fail_msg("expected \"%s\" in:\n%s", part, text);
+}
+
+/* 200 grains falling into a box with a step 5.8 times the Rayleigh time, forced: they blow
+ * up within a few dozen steps; an output every 2 steps and a checkpoint every 4 */
+static const char *BLOW =
+    "dimension = 2;\n"
+    "gravity = [0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; }; };\n"
+    "walls = ( { name = \"AB\"; law = \"wall\"; point = [-0.05, 0.0]; normal = [1.0, 0.0]; },\n"
+    "          { name = \"BC\"; law = \"wall\"; point = [0.0, 0.0]; normal = [0.0, 1.0]; },\n"
+    "          { name = \"CD\"; law = \"wall\"; point = [0.05, 0.0]; normal = [-1.0, 0.0]; } );\n"
+    "particles = ( { generator = \"random\"; count = 200; min = [-0.05, 0.0]; max = [0.05, 0.2];\n"
+    "  radius = [0.002, 0.003]; seed = 7; } );\n"
+    "time = { step = 1.0e-3; duration = 0.5; };\n"
+    "output = { every = 0.002; checkpoint_every = 0.004; figures = false; };\n";
+
+/* a token of letters that spells nan or inf (any case) */
+static int has_non_finite(const char *text)
+{
+    for (const char *p = text; *p; p++) {
+        if (!isalpha((unsigned char)*p) || (p > text && isalpha((unsigned char)p[-1])))
+            continue;
+        if (!strncasecmp(p, "nan", 3) || !strncasecmp(p, "inf", 3))
+            return 1;
+    }
+    return 0;
+}
+
+/* the largest magnitude of the number columns of walls.csv (time to escaped) */
+static double csv_max(const char *csv)
+{
+    double big = 0;
+    for (const char *line = csv; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1
+                                                                           : NULL) {
+        if (*line == '#' || *line == 't')
+            continue;
+        const char *p = line;
+        for (int col = 0; p && *p && *p != '\n'; col++) {
+            if (col >= 4)
+                big = fmax(big, fabs(atof(p)));
+            p = strpbrk(p, ",\n");
+            p = p && *p == ',' ? p + 1 : NULL;
+        }
+    }
+    return big;
+}
+
+static void no_bad_state_in_any_file(void **state)
+{
+    (void)state;
+    char dir[600], args[1400], path[1200], *out;
+    snprintf(dir, sizeof dir, "%s/blow", t_tmpdir());
+    const char *cfg = t_write("blow.cfg", BLOW);
+    snprintf(args, sizeof args, "run %s -o %s -q --force", cfg, dir);
+    int rc = t_cli(NULL, args, &out);
+    print_message("exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_NUMERIC);
+    assert_has(out, "guard: ");
+    const char *kept = strstr(out, "the last good checkpoint (t = ");
+    assert_non_null(kept);
+    double t_kept = atof(kept + strlen("the last good checkpoint (t = "));
+    free(out);
+    /* every file but the checkpoint is text: no nan or inf in any, no wild force */
+    DIR *dd = opendir(dir);
+    assert_non_null(dd);
+    int files = 0;
+    for (struct dirent *e; (e = readdir(dd));) {
+        if (e->d_name[0] == '.' || strstr(e->d_name, ".ckpt"))
+            continue;
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        char *text = t_read(path);
+        assert_non_null(text);
+        if (has_non_finite(text))
+            fail_msg("%s holds a non-finite value", e->d_name);
+        if (!strcmp(e->d_name, "walls.csv")) {
+            print_message("walls.csv: largest value %g\n", csv_max(text));
+            assert_true(csv_max(text) < 1e3);   /* N, N/m, m: a sound state's scale */
+        }
+        free(text);
+        files++;
+    }
+    closedir(dd);
+    assert_true(files >= 3);
+    /* the checkpoint kept is a good state: finite, and every grain within the travel guard */
+    gr_diag d = {0};
+    gr_registry *reg;
+    gr_scenario *sc;
+    gr_run *run;
+    gr_sim *sim;
+    const char *force[] = {"time.force=true"};
+    assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
+    assert_int_equal(gr_scenario_load(cfg, NULL, force, 1, &sc, &d), GR_OK);
+    gr_run_options opt = {.log = fopen("/dev/null", "w")};
+    assert_int_equal(t_run_create(sc, reg, &opt, &run, &sim, &d), GR_OK);
+    snprintf(path, sizeof path, "%s/checkpoint.ckpt", dir);
+    if (gr_run_resume(run, path, &d))
+        fail_msg("the kept checkpoint does not load: %s", d.msg);
+    print_message("checkpoint at t = %g s (named %g s)\n", gr_sim_time(sim), t_kept);
+    assert_true(fabs(gr_sim_time(sim) - t_kept) < 1e-9);
+    const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
+    double worst = 0;
+    for (size_t i = 0; i < gr_sim_count(sim); i++) {
+        double v2 = 0;
+        for (int a = 0; a < 2; a++) {
+            double v = gr_sim_field(sim, GR_FIELD_VELOCITY, a)[i];
+            assert_true(isfinite(v));
+            v2 += v * v;
+        }
+        worst = fmax(worst, sqrt(v2) * gr_sim_dt(sim) / r[i]);
+    }
+    print_message("largest travel per step in the kept checkpoint: %.3g radii\n", worst);
+    assert_true(worst <= 0.5);
+    gr_run_destroy(run);
+    gr_scenario_free(sc);
+    gr_registry_close(reg);
+    fclose(opt.log);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(no_bad_state_in_any_file),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
