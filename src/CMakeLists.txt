@@ -9,7 +9,7 @@ set(GR_LIB_SOURCES
   io/cache.c io/checkpoint.c io/vtk.c io/walls_csv.c
   observe/flow.c observe/heap.c observe/series.c
   scene/build.c scene/cache.c scene/generate.c scene/run.c scene/scenario.c scene/stages.c
-  scene/text.c)
+  scene/identity.c scene/text.c)
 add_library(granite_objects OBJECT ${GR_LIB_SOURCES})
 set_target_properties(granite_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden)

@@ -82,6 +82,9 @@ GR_API int gr_scenario_load(const char *path, const char *text, const char *cons
                             int nsets, gr_scenario **out, gr_diag *d);
 GR_API void gr_scenario_free(gr_scenario *sc);
 GR_API const char *gr_scenario_path(const gr_scenario *sc);
+/* a canonical hash of the whole scenario after its --set overrides (names, types, values;
+ * not formatting or comments) */
+GR_API uint64_t gr_scenario_hash(const gr_scenario *sc);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */
@@ -152,6 +155,12 @@ typedef struct gr_observer {
     int (*end_tick)(void *self, int stage);
     void (*destroy)(void *self);
     int needs_wall_totals;    /* wall totals are summed for it even without walls.csv */
+    /* Appended (may be NULL): its state into every checkpoint and back on --resume, so a
+     * record of a resumed run equals an uninterrupted run's. save gives malloc'd bytes
+     * (*data, *n); restore gets them back, on a fresh observer, before the resumed stage's
+     * stage_begin (resumed = 1). */
+    int (*save)(void *self, gr_run *run, void **data, size_t *n, gr_diag *d);
+    int (*restore)(void *self, gr_run *run, const void *data, size_t n, gr_diag *d);
 } gr_observer;
 
 /* A study: a named observer with parameters, which a scenario selects with
@@ -185,6 +194,11 @@ typedef struct gr_run_options {
     const gr_study *const *studies;
     int nstudies;
     int wall_full_scan;       /* diagnosis: fixed walls see every particle every step */
+    /* Appended. The run's id (gr_run_identity), or 0 for a fresh one; gr_run_resume then
+     * refuses a checkpoint of another run. accept_changes: resume even when the scenario
+     * or a plugin version changed since the checkpoint (gr_run_accepted_changes says how). */
+    uint64_t run_id;
+    int accept_changes;
 } gr_run_options;
 
 GR_API int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
@@ -206,6 +220,13 @@ GR_API int gr_run_execute(gr_run *run, gr_diag *d);
  * (same threads). A truncated, corrupt or foreign file is refused and the run left
  * untouched. */
 GR_API int gr_run_resume(gr_run *run, const char *path, gr_diag *d);
+/* "key value" lines: id (the run's, hex), scenario_hash, granite (version), seed (each
+ * random or lattice fill's), plugin (slot or wall, name, version, file); valid while the
+ * run lives. granite run keeps them in DIR/run.args; every checkpoint carries them. */
+GR_API const char *gr_run_identity(const gr_run *run);
+/* after a gr_run_resume that accept_changes let through: what changed ("key: old -> new"
+ * items separated by "; "); NULL when nothing did */
+GR_API const char *gr_run_accepted_changes(const gr_run *run);
 /* the plugin chain, fields and passes (what `granite check` prints) */
 GR_API void gr_run_describe(const gr_run *run, FILE *f);
 /* time spent in the stepping loops so far (outputs and checkpoints written inside the loop

@@ -7,8 +7,10 @@
  *
  * Layout (native byte order, documented in docs/stability.md): magic "GRANCKP1", header,
  * the engine's state, the output frame times, and a 64-bit FNV-1a checksum of all preceding
- * bytes. Version 4 keys wall contacts by (id, 32-bit element); version 3 files (24-bit
- * elements) are still read. */
+ * bytes. Version 5 adds, before the checksum, the run's record (bytes the scene layer
+ * writes: the run's identity, its scenario, the observers' state) and its length; version 4
+ * keys wall contacts by (id, 32-bit element); versions 4 and 3 (24-bit elements) are still
+ * read, without a record. */
 #include "io/io.h"
 
 #include <errno.h>
@@ -20,7 +22,7 @@
 #include <unistd.h>
 
 #define MAGIC "GRANCKP1"
-#define VERSION 4
+#define VERSION 5
 
 typedef struct buf {
     unsigned char *p;
@@ -157,6 +159,10 @@ int gr_checkpoint_write(const gr_sim *sim, const gr_ckpt_run *run, const char *p
     gr_sim_state_put(sim, &sink);
     if (h.frame > 0)   /* the times the .pvd lists, so a resumed run rewrites it whole */
         put(&b, run->frame_time, (size_t)h.frame * sizeof(double));
+    uint64_t rn = run->record ? run->record_n : 0;
+    if (rn)
+        put(&b, run->record, (size_t)rn);
+    put(&b, &rn, sizeof rn);   /* last, so a reader finds the record from the end */
     if (!b.bad)
         drain(&b);
     uint64_t sum = b.sum;
@@ -214,7 +220,7 @@ static int load_file(const char *path, buf *b, gr_diag *d)
 static int check_header(const gr_sim *sim, const header *h, int nstages, const char *path,
                         gr_diag *d)
 {
-    if (h->version != VERSION && h->version != 3)
+    if (h->version != VERSION && h->version != 4 && h->version != 3)
         return refuse(d, path, "unknown format version (written by another granite version)");
     gr_state_info e = engine_info(h);
     int rc = gr_sim_state_check(sim, &e, path, d);
@@ -246,8 +252,29 @@ static int read_frames(buf *b, const header *h, gr_ckpt_run *run, const char *pa
     return GR_OK;
 }
 
-int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *run,
-                       int *touched, gr_diag *d)
+/* version 5: the record and its length end the body; the state is what comes before */
+static int split_record(buf *b, const header *h, gr_ckpt_run *run, const char *path,
+                        gr_diag *d)
+{
+    uint64_t rn;
+    if (h->version < 5)
+        return GR_OK;
+    if (b->n - b->at < sizeof rn)
+        return refuse(d, path, "truncated run record");
+    memcpy(&rn, b->p + b->n - sizeof rn, sizeof rn);
+    if (rn > b->n - b->at - sizeof rn)
+        return refuse(d, path, "run record longer than the file");
+    b->n -= sizeof rn + (size_t)rn;
+    if (rn && !(run->record = malloc((size_t)rn)))
+        return gr_diag_set(d, GR_ERR_NOMEM, "%s: out of memory", path);
+    if (rn)
+        memcpy(run->record, b->p + b->n, (size_t)rn);
+    run->record_n = rn;
+    return GR_OK;
+}
+
+int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_accept accept,
+                       void *ctx, gr_ckpt_run *run, int *touched, gr_diag *d)
 {
     buf b = {0};
     header h = {0};
@@ -260,6 +287,8 @@ int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *
         rc = refuse(d, path, "truncated header");
     if (!rc)
         rc = check_header(sim, &h, nstages, path, d);
+    if (!rc)
+        rc = split_record(&b, &h, run, path, d);
     gr_state_info e = engine_info(&h);
     gr_byte_source src = {get, left, &b};
     if (!rc)
@@ -269,6 +298,8 @@ int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *
     free(b.p);
     if (!rc)
         rc = gr_sim_state_prepare(sim, im, path, d);
+    if (!rc && accept)
+        rc = accept(ctx, run->record, (size_t)run->record_n, d);
     if (rc) {
         gr_state_image_free(im);
         gr_ckpt_run_free(run);
@@ -292,6 +323,9 @@ int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *
 void gr_ckpt_run_free(gr_ckpt_run *run)
 {
     free(run->frame_time);
+    free(run->record);
     run->frame_time = NULL;
+    run->record = NULL;
     run->frame = 0;
+    run->record_n = 0;
 }

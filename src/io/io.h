@@ -43,14 +43,22 @@ typedef struct gr_ckpt_run {
     uint64_t csv_bytes;
     int32_t frame;
     double *frame_time;        /* frame entries; owned by the reader's result */
+    /* version 5: the run's own record (its identity, the scenario, the observers' state),
+     * bytes this layer keeps without reading; owned by the reader's result */
+    unsigned char *record;
+    uint64_t record_n;
 } gr_ckpt_run;
 int gr_checkpoint_write(const gr_sim *sim, const gr_ckpt_run *run, const char *path,
                         gr_diag *d);
+/* called with the file's run record (NULL, 0 from versions 3 and 4) once the whole file has
+ * been checked against the simulation and before anything of it changes: a refusal there
+ * leaves the simulation as it was */
+typedef int (*gr_ckpt_accept)(void *ctx, const unsigned char *record, size_t n, gr_diag *d);
 /* Replaces sim's state with the file's, or refuses it and leaves sim untouched (*touched 0:
  * refused before anything changed). run receives the saved clocks; free with
- * gr_ckpt_run_free. nstages bounds the saved stage. */
-int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_run *run,
-                       int *touched, gr_diag *d);
+ * gr_ckpt_run_free. nstages bounds the saved stage. accept may be NULL. */
+int gr_checkpoint_read(gr_sim *sim, const char *path, int nstages, gr_ckpt_accept accept,
+                       void *ctx, gr_ckpt_run *run, int *touched, gr_diag *d);
 void gr_ckpt_run_free(gr_ckpt_run *run);
 
 /* ---- the packing cache: a checkpoint named by the hash of what it depends on ---------- */

@@ -18,7 +18,7 @@ static void mix(uint64_t *h, const void *p, size_t n)
 }
 
 /* a canonical walk: names, types and values, independent of formatting and comments */
-static void hash_setting(uint64_t *h, const config_setting_t *s)
+void gr_sc_hash_setting(uint64_t *h, const config_setting_t *s)
 {
     const char *name = config_setting_name(s);
     int t = config_setting_type(s);
@@ -53,7 +53,7 @@ static void hash_setting(uint64_t *h, const config_setting_t *s)
     }
     default:
         for (int k = 0; k < config_setting_length(s); k++)
-            hash_setting(h, config_setting_get_elem(s, (unsigned)k));
+            gr_sc_hash_setting(h, config_setting_get_elem(s, (unsigned)k));
     }
 }
 
@@ -76,11 +76,11 @@ static uint64_t packing_hash(const gr_run *run, int last_stage)
         if (!strcmp(name, "output") || !strcmp(name, "title") || !strcmp(name, "stages") ||
             !strcmp(name, "study"))
             continue;
-        hash_setting(&h, s);
+        gr_sc_hash_setting(&h, s);
     }
     const config_setting_t *st = config_lookup(&run->sc->cfg, "stages");
     for (int k = 0; st && k <= last_stage; k++)
-        hash_setting(&h, config_setting_get_elem(st, (unsigned)k));
+        gr_sc_hash_setting(&h, config_setting_get_elem(st, (unsigned)k));
     return h;
 }
 
@@ -104,7 +104,7 @@ int gr_run_cache_load(gr_run *run, gr_diag *d)
         gr_diag dd = {0};
         gr_ckpt_run c;
         int touched = 0;
-        if (gr_checkpoint_read(run->sim, path, run->nstages, &c, &touched, &dd)) {
+        if (gr_checkpoint_read(run->sim, path, run->nstages, NULL, NULL, &c, &touched, &dd)) {
             if (!touched) {   /* refused before anything changed: just pack again */
                 fprintf(run->log, "granite: ignoring packing cache: %s\n", dd.msg);
                 return GR_OK;

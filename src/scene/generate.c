@@ -501,6 +501,8 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (rc)
         return rc;
     int region = !strcmp(kind, "random") || !strcmp(kind, "lattice");
+    if (region)   /* the run's identity names the seeds its fills used */
+        gc->src->seed[index] = ge.seed;
     if (region) {
         if (!config_setting_get_member(g, "min") || !config_setting_get_member(g, "max"))
             return gr_diag_set(d, GR_ERR_INVALID, "%s: %s particles need a region min and max",
@@ -536,8 +538,12 @@ int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material 
     const config_setting_t *ps = config_lookup(&sc->cfg, "particles");
     int n = ps ? config_setting_length(ps) : 0;
     src->scenario = sc->path;
-    if (!(src->file = calloc((size_t)n + 1, sizeof *src->file)))
+    src->file = calloc((size_t)n + 1, sizeof *src->file);
+    src->seed = malloc(((size_t)n + 1) * sizeof *src->seed);
+    if (!src->file || !src->seed)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    for (int k = 0; k < n; k++)
+        src->seed[k] = -1;
     src->ngroups = n;
     for (int k = 0; k < n; k++) {
         int rc = gen_one(&gc, config_setting_get_elem(ps, (unsigned)k), k, d);
@@ -552,6 +558,7 @@ void gr_sources_free(gr_sources *s)
     for (int k = 0; s->file && k < s->ngroups; k++)
         free(s->file[k]);
     free(s->file);
+    free(s->seed);
     free(s->at);
     memset(s, 0, sizeof *s);
 }

@@ -22,6 +22,8 @@ int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options 
     int rc = run->opt.out_dir ? gr_frames_init(&run->frames, run->opt.out_dir, d) : GR_OK;
     if (!rc)
         rc = gr_run_build(run, d);
+    if (!rc)
+        rc = gr_run_identity_make(run, d);
     if (rc) {
         gr_run_destroy(run);
         return rc;
@@ -55,6 +57,9 @@ void gr_run_destroy(gr_run *run)
     free(run->stages);
     free(run->wall_group);
     gr_sources_free(&run->src);
+    free(run->identity);
+    free(run->flat);
+    free(run->accepted);
     free(run);
 }
 

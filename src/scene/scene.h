@@ -68,6 +68,7 @@ typedef struct gr_sources {
     gr_psource *at;
     size_t n, cap;
     char **file;               /* per group: the particle file's path, or NULL */
+    double *seed;              /* per group: the seed a random or lattice fill used; -1 */
     int ngroups;
     const char *scenario;
 } gr_sources;
@@ -133,6 +134,12 @@ struct gr_run {
     gr_obs obs[GR_MAX_OBSERVERS];
     int nobs;
     gr_sources src;            /* where each particle came from, for messages */
+    /* identity.c: who this run is, what it is made of, and what a resume accepted */
+    uint64_t run_id;
+    char *identity;            /* "key value" lines (gr_run_identity) */
+    char *flat;                /* the scenario as "key = value" lines */
+    char *accepted;            /* the changes a resume accepted, or NULL */
+    const char *resume_path;   /* the checkpoint being resumed, for messages */
 };
 
 /* build.c: the whole scenario read and checked, the engine built */
@@ -144,6 +151,14 @@ int gr_run_check_stage_walls(gr_run *run, gr_diag *d);
 /* cache.c: the settled-packing cache of stages marked cache = true */
 int gr_run_cache_load(gr_run *run, gr_diag *d);
 int gr_run_cache_save(gr_run *run, int stage, gr_diag *d);
+/* cache.c: the canonical walk of a setting (names, types, values) into an FNV-1a hash */
+void gr_sc_hash_setting(uint64_t *h, const config_setting_t *s);
+/* identity.c: the run's identity (after the build); its checkpoint record (malloc'd); the
+ * gr_ckpt_accept of a resume (ctx: the run); the observers' state back from a record */
+int gr_run_identity_make(gr_run *run, gr_diag *d);
+int gr_run_record_make(gr_run *run, unsigned char **out, size_t *n, gr_diag *d);
+int gr_run_record_accept(void *ctx, const unsigned char *rec, size_t n, gr_diag *d);
+int gr_run_record_restore(gr_run *run, const unsigned char *rec, size_t n, gr_diag *d);
 /* the run's clocks for a checkpoint, with the stage it resumes in */
 void gr_run_clocks(const gr_run *run, int stage, gr_ckpt_run *c);
 

@@ -225,8 +225,15 @@ static int write_checkpoint(gr_run *run, gr_diag *d)
     snprintf(path, sizeof path, "%s/checkpoint.ckpt", run->opt.out_dir);
     gr_ckpt_run c;
     gr_run_clocks(run, run->stage, &c);
+    unsigned char *rec = NULL;
+    size_t nrec = 0;
+    if (!rc)   /* the run's identity, scenario and observers travel with the state */
+        rc = gr_run_record_make(run, &rec, &nrec, d);
+    c.record = rec;
+    c.record_n = nrec;
     if (!rc)
         rc = gr_checkpoint_write(run->sim, &c, path, d);
+    free(rec);
     if (!rc)
         run->last_ckpt = gr_sim_time(run->sim);
     return rc;
@@ -278,9 +285,18 @@ static void name_last_checkpoint(const gr_run *run, gr_diag *d)
 int gr_run_resume(gr_run *run, const char *path, gr_diag *d)
 {
     gr_ckpt_run c;
-    int rc = gr_checkpoint_read(run->sim, path, run->nstages, &c, NULL, d);
-    if (rc)
+    run->resume_path = path;
+    int rc = gr_checkpoint_read(run->sim, path, run->nstages, gr_run_record_accept, run, &c,
+                                NULL, d);
+    if (!rc)
+        rc = gr_run_record_restore(run, c.record, (size_t)c.record_n, d);
+    free(c.record);
+    c.record = NULL;
+    run->resume_path = NULL;
+    if (rc) {
+        gr_ckpt_run_free(&c);
         return rc;
+    }
     run->resumed = true;
     run->stage = c.stage;
     run->stage_t0 = c.stage_t0;

@@ -105,10 +105,9 @@ static void no_bad_state_in_any_file(void **state)
     gr_scenario *sc;
     gr_run *run;
     gr_sim *sim;
-    const char *force[] = {"time.force=true"};
     assert_int_equal(gr_registry_open(NULL, &reg, &d), GR_OK);
-    assert_int_equal(gr_scenario_load(cfg, NULL, force, 1, &sc, &d), GR_OK);
-    gr_run_options opt = {.log = fopen("/dev/null", "w")};
+    assert_int_equal(gr_scenario_load(cfg, NULL, NULL, 0, &sc, &d), GR_OK);
+    gr_run_options opt = {.log = fopen("/dev/null", "w"), .force = 1};
     assert_int_equal(t_run_create(sc, reg, &opt, &run, &sim, &d), GR_OK);
     snprintf(path, sizeof path, "%s/checkpoint.ckpt", dir);
     if (gr_run_resume(run, path, &d))

@@ -187,12 +187,37 @@ static void same_file(const char *a_dir, const char *b_dir, const char *name)
     free(b);
 }
 
+/* The checkpoints of two runs of one scene: equal byte for byte but for the run's id in
+ * the run record (the 16 hex digits after "id " in its identity section, docs/stability.md)
+ * and so the checksum. A resumed run keeps its own id (its run.args'). */
+static void same_checkpoint(const char *a_dir, const char *b_dir)
+{
+    char pa[700], pb[700];
+    snprintf(pa, sizeof pa, "%s/checkpoint.ckpt", a_dir);
+    snprintf(pb, sizeof pb, "%s/checkpoint.ckpt", b_dir);
+    int na = file_size(pa), nb = file_size(pb);
+    if (na < 0 || na != nb)
+        fail_msg("checkpoint.ckpt sizes differ (%d vs %d bytes)", na, nb);
+    char *a = t_read(pa), *b = t_read(pb);
+    size_t id = 0;
+    for (size_t k = 0; k + 15 < (size_t)na; k++)   /* the last identity section */
+        if (!memcmp(a + k, "IDEN", 4) && !memcmp(a + k + 12, "id ", 3))
+            id = k + 15;
+    assert_true(id > 0 && id + 16 + 8 <= (size_t)na);
+    memcpy(b + id, a + id, 16);
+    if (memcmp(a, b, (size_t)na - 8) != 0)
+        fail_msg("checkpoint.ckpt differs between the uninterrupted and the resumed run beyond "
+                 "the run id");
+    free(a);
+    free(b);
+}
+
 /* every output of the resumed run equals the uninterrupted run's */
 static void same_outputs(const char *a_dir, const char *b_dir)
 {
     same_file(a_dir, b_dir, "walls.csv");
     same_file(a_dir, b_dir, "particles.pvd");
-    same_file(a_dir, b_dir, "checkpoint.ckpt");
+    same_checkpoint(a_dir, b_dir);
     int frames = 0;
     for (;; frames++) {
         char name[64], pa[700], pb[700];
@@ -208,8 +233,8 @@ static void same_outputs(const char *a_dir, const char *b_dir)
     }
     char csv[700];
     snprintf(csv, sizeof csv, "%s/walls.csv", a_dir);
-    print_message("identical: walls.csv (%d bytes), particles.pvd, checkpoint.ckpt and %d "
-                  "frames\n", file_size(csv), frames);
+    print_message("identical: walls.csv (%d bytes), particles.pvd, checkpoint.ckpt (but for "
+                  "the run id) and %d frames\n", file_size(csv), frames);
     assert_true(frames > 20);
 }
 
@@ -298,6 +323,110 @@ static void resume_finished_run_is_noop(void **state)
     assert_int_equal(system(cmd), 0);
     resume(copy);
     same_outputs(full, copy);
+    same_file(full, copy, "checkpoint.ckpt");   /* its own id: exactly the same file */
+}
+
+/* an image of every file of a folder, to show a refused resume touched none */
+static char *folder_image(const char *dir)
+{
+    char cmd[1600], path[700];
+    snprintf(path, sizeof path, "%.600s.image", dir);
+    snprintf(cmd, sizeof cmd, "cd '%s' && for f in $(ls | sort); do echo \"== $f\"; "
+             "cksum < \"$f\"; done > '%s'", dir, path);
+    assert_int_equal(system(cmd), 0);
+    return t_read(path);
+}
+
+/* run.args of dir naming another scenario file (for an edited copy of the scene) */
+static void point_run_args_at(const char *dir, const char *scenario)
+{
+    char path[600], *text;
+    snprintf(path, sizeof path, "%s/run.args", dir);
+    text = t_read(path);
+    assert_non_null(text);
+    char *line = strstr(text, "\nscenario ");
+    assert_non_null(line);
+    char *end = strchr(line + 1, '\n');
+    FILE *f = fopen(path, "w");
+    fprintf(f, "%.*s\nscenario %s%s", (int)(line - text), text, scenario, end);
+    fclose(f);
+    free(text);
+}
+
+/* the run's identity: a checkpoint of another run of the same scene is refused, and so is
+ * a scenario edited since, unless --accept-changes, which run.args then records */
+static void resume_checks_identity(void **state)
+{
+    (void)state;
+    const char *full = reference();
+    char other[400], copy[400], cmd[2000], args[1400], *out;
+    snprintf(other, sizeof other, "%s/other", base());
+    snprintf(args, sizeof args, "run %s -o %s -q", scene_path(), other);   /* the same scene */
+    assert_int_equal(t_cli(run_env(), args, &out), 0);
+    free(out);
+    snprintf(copy, sizeof copy, "%s/foreign", base());
+    snprintf(cmd, sizeof cmd, "cp -r %s %s && cp %s/checkpoint.ckpt %s/", full, copy, other,
+             copy);
+    assert_int_equal(system(cmd), 0);
+    char *before = folder_image(copy);
+    snprintf(args, sizeof args, "run --resume %s -q", copy);
+    int rc = t_cli(run_env(), args, &out);
+    print_message("another run's checkpoint: exit %d: %s", rc, out);
+    assert_int_equal(rc, 3);
+    assert_non_null(strstr(out, "the checkpoint belongs to another run"));
+    free(out);
+    char *after = folder_image(copy);
+    assert_string_equal(before, after);   /* walls.csv not cut back, nothing written */
+    free(before);
+    free(after);
+
+    /* the scenario edited: gravity, friction, the particle count and a belt's speed */
+    snprintf(copy, sizeof copy, "%s/edited", base());
+    snprintf(cmd, sizeof cmd, "cp -r %s %s", full, copy);
+    assert_int_equal(system(cmd), 0);
+    char *text = strdup(SCENE), *p;
+    assert_non_null(p = strstr(text, "-9.81"));
+    memcpy(p, "-9.00", 5);
+    assert_non_null(p = strstr(text, "mu = 0.5774"));
+    memcpy(p, "mu = 0.4000", 11);
+    assert_non_null(p = strstr(text, "count = 300"));
+    memcpy(p, "count = 299", 11);
+    assert_non_null(p = strstr(text, "speed = 0.05; },\n  { name = \"BC\""));
+    memcpy(p, "speed = 0.06", 12);
+    point_run_args_at(copy, t_write("edited.cfg", text));
+    free(text);
+    before = folder_image(copy);
+    snprintf(args, sizeof args, "run --resume %s -q", copy);
+    rc = t_cli(run_env(), args, &out);
+    print_message("edited scenario: exit %d: %s", rc, out);
+    assert_int_equal(rc, 3);
+    assert_non_null(strstr(out, "the scenario changed since the checkpoint was written: "));
+    assert_non_null(strstr(out, "gravity = [0, -9.81] -> [0, -9]"));
+    assert_non_null(strstr(out, "contact.tangential.mu = 0.5774 -> 0.4"));
+    assert_non_null(strstr(out, "particles.[0].count = 300 -> 299"));
+    assert_non_null(strstr(out, "walls.AB.speed = 0.05 -> 0.06"));
+    assert_non_null(strstr(out, "--accept-changes"));
+    free(out);
+    after = folder_image(copy);
+    assert_string_equal(before, after);
+    free(before);
+    free(after);
+    snprintf(args, sizeof args, "run --resume %s -q --accept-changes", copy);
+    rc = t_cli(run_env(), args, &out);
+    print_message("accepted: exit %d: %s", rc, out);
+    assert_int_equal(rc, 0);
+    assert_non_null(strstr(out, "resuming with a changed scenario (accepted)"));
+    free(out);
+    snprintf(cmd, sizeof cmd, "%s/run.args", copy);
+    text = t_read(cmd);
+    print_message("run.args after: %s", text);
+    assert_non_null(strstr(text, "\naccepted "));
+    assert_non_null(strstr(text, "gravity = [0, -9.81] -> [0, -9]"));
+    free(text);
+    /* accepted once, the run now is the edited one: a second resume has nothing to say */
+    snprintf(args, sizeof args, "run --resume %s -q", copy);
+    assert_int_equal(t_cli(run_env(), args, &out), 0);
+    free(out);
 }
 
 /* refusals: a corrupt checkpoint, a folder that is no run, extra arguments */
@@ -346,6 +475,7 @@ int main(void)
         cmocka_unit_test(sigterm_saves_and_exits_143),
         cmocka_unit_test(resume_finished_run_is_noop),
         cmocka_unit_test(resume_refusals),
+        cmocka_unit_test(resume_checks_identity),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #define MAX_SETS 256
@@ -72,6 +73,9 @@ typedef struct run_args {
     const char *out_dir;
     const char *resume;     /* --resume DIR */
     int force, quiet, threads;
+    int accept_changes;     /* --accept-changes (with --resume) */
+    uint64_t run_id;        /* from DIR/run.args on --resume; 0: none recorded */
+    int finished;           /* DIR/run.args says the run finished */
 } run_args;
 
 /* the options that take a value, and what the value is, for "needs a value" */
@@ -132,6 +136,8 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
             a->resume = argv[++k];
         } else if (!strcmp(s, "--force")) {
             a->force = 1;
+        } else if (!strcmp(s, "--accept-changes") && !strcmp(cmd, "run")) {
+            a->accept_changes = 1;
         } else if (!strcmp(s, "--quiet") || !strcmp(s, "-q")) {
             a->quiet = 1;
         } else if (s[0] == '-' && s[1]) {
@@ -198,17 +204,58 @@ static int mkdir_p(const char *dir)
     return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
 }
 
-/* one "key value" line each: scenario (absolute path, "-" for the embedded default), set,
- * threads, force */
-static int save_run_args(const run_args *a)
+/* a whole small file (malloc'd, NUL-terminated), or NULL with errno set */
+static char *t_slurp(const char *path)
 {
-    char path[4096], abs[PATH_MAX];
-    snprintf(path, sizeof path, "%s/" RUN_ARGS, a->out_dir);
-    FILE *f = mkdir_p(a->out_dir) ? NULL : fopen(path, "w");
-    if (!f) {
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return NULL;
+    char *text = NULL;
+    size_t len = 0;
+    FILE *m = open_memstream(&text, &len);
+    int c;
+    while (m && (c = fgetc(f)) != EOF)
+        fputc(c, m);
+    fclose(f);
+    if (m)
+        fclose(m);
+    return text;
+}
+
+/* the keys of gr_run_identity's lines, which run.args keeps after the run's own */
+static bool identity_key(const char *line)
+{
+    static const char *const keys[] = {"id ", "scenario_hash ", "granite ", "seed ", "plugin "};
+    for (size_t k = 0; k < sizeof keys / sizeof *keys; k++)
+        if (!strncmp(line, keys[k], strlen(keys[k])))
+            return true;
+    return false;
+}
+
+/* text into DIR/run.args through a temporary file and a rename: never half a file */
+static int write_run_args(const char *dir, const char *text)
+{
+    char path[4096], tmp[4200];
+    snprintf(path, sizeof path, "%s/" RUN_ARGS, dir);
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = mkdir_p(dir) ? NULL : fopen(tmp, "w");
+    if (!f || fputs(text, f) < 0 || fclose(f) || rename(tmp, path)) {
         fprintf(stderr, "granite: error: cannot write %s: %s\n", path, strerror(errno));
         return EXIT_IO;
     }
+    return EXIT_OK;
+}
+
+/* one "key value" line each: scenario (absolute path, "-" for the embedded default), set,
+ * threads, force, then the run's identity (gr_run_identity: id, scenario hash, seeds,
+ * granite and plugin versions), which --resume compares with the checkpoint's */
+static int save_run_args(const run_args *a, const gr_run *run)
+{
+    char abs[PATH_MAX], *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    if (!f)
+        return EXIT_NOMEM;
     fprintf(f, "# what granite run --resume %s rebuilds the scene from\n", a->out_dir);
     fprintf(f, "scenario %s\n", !a->scenario ? "-" : realpath(a->scenario, abs) ? abs
                                                  : a->scenario);
@@ -218,7 +265,40 @@ static int save_run_args(const run_args *a)
         fprintf(f, "threads %d\n", a->threads);
     if (a->force)
         fprintf(f, "force 1\n");
-    return fclose(f) ? EXIT_IO : EXIT_OK;
+    fprintf(f, "# the run's identity, compared with the checkpoint's on --resume\n%s",
+            gr_run_identity(run));
+    fclose(f);
+    int rc = write_run_args(a->out_dir, text);
+    free(text);
+    return rc;
+}
+
+/* run.args with the identity of the resumed run (its scenario as it is now) and a line
+ * saying what --accept-changes let through, and when; or "finished" appended */
+static int update_run_args(const run_args *a, const gr_run *run, const char *extra)
+{
+    char path[4096], *old, *text = NULL;
+    size_t len = 0;
+    snprintf(path, sizeof path, "%s/" RUN_ARGS, a->out_dir);
+    if (!(old = t_slurp(path)))
+        return EXIT_IO;
+    FILE *f = open_memstream(&text, &len);
+    if (!f) {
+        free(old);
+        return EXIT_NOMEM;
+    }
+    for (char *save = NULL, *line = strtok_r(old, "\n", &save); line;
+         line = strtok_r(NULL, "\n", &save))
+        if (!identity_key(line) && strncmp(line, "# the run's identity", 20))
+            fprintf(f, "%s\n", line);
+    fprintf(f, "%s", extra);
+    fprintf(f, "# the run's identity, compared with the checkpoint's on --resume\n%s",
+            gr_run_identity(run));
+    fclose(f);
+    free(old);
+    int rc = write_run_args(a->out_dir, text);
+    free(text);
+    return rc;
 }
 
 /* fills a from DIR/run.args; the strings live in *keep (free it after the run) */
@@ -226,23 +306,12 @@ static int load_run_args(run_args *a, char **keep)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/" RUN_ARGS, a->resume);
-    FILE *f = fopen(path, "r");
-    if (!f) {
+    char *text = t_slurp(path);
+    if (!text) {
         fprintf(stderr, "granite run: cannot resume from %s: %s: %s (not an output folder of "
                 "granite run?)\n", a->resume, path, strerror(errno));
         return EXIT_IO;
     }
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *text = n >= 0 ? calloc((size_t)n + 1, 1) : NULL;
-    if (!text || fread(text, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(text);
-        fprintf(stderr, "granite run: cannot read %s\n", path);
-        return EXIT_IO;
-    }
-    fclose(f);
     *keep = text;
     int cli_threads = a->threads, have_scenario = 0;
     for (char *save = NULL, *line = strtok_r(text, "\n", &save); line;
@@ -264,7 +333,12 @@ static int load_run_args(run_args *a, char **keep)
             a->threads = cli_threads ? cli_threads : atoi(val);
         } else if (!strcmp(line, "force")) {
             a->force = 1;
-        } else {
+        } else if (!strcmp(line, "id")) {
+            a->run_id = strtoull(val, NULL, 16);
+        } else if (!strcmp(line, "finished")) {
+            a->finished = 1;
+        } else if (strcmp(line, "accepted") && strcmp(line, "scenario_hash") &&
+                   strcmp(line, "granite") && strcmp(line, "seed") && strcmp(line, "plugin")) {
             fprintf(stderr, "granite run: %s: unknown key '%s'\n", path, line);
             return EXIT_INPUT;
         }
@@ -309,6 +383,23 @@ static int run_sim(gr_run *run, const run_args *a)
         snprintf(path, sizeof path, "%s/checkpoint.ckpt", a->resume);
         if (gr_run_resume(run, path, &d))
             return cli_fail(&d);
+        const char *changes = gr_run_accepted_changes(run);
+        if (changes) {   /* recorded before the run goes on, with the new identity */
+            char *line = NULL;
+            size_t n = 0;
+            FILE *f = open_memstream(&line, &n);
+            time_t now = time(NULL);
+            char when[64];
+            strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%S", localtime(&now));
+            if (f) {
+                fprintf(f, "accepted %s at t = %g s: %s\n", when, gr_sim_time(sim), changes);
+                fclose(f);
+            }
+            int rc = line ? update_run_args(a, run, line) : EXIT_NOMEM;
+            free(line);
+            if (rc)
+                return rc;
+        }
     }
     if (!a->quiet)
         fprintf(stderr, "granite: %zu particles, dt = %g s, output in %s/\n", gr_sim_count(sim),
@@ -316,6 +407,14 @@ static int run_sim(gr_run *run, const run_args *a)
     if (gr_run_execute(run, &d)) {
         int rc = cli_fail(&d);
         return rc == EXIT_INTERRUPTED && stop_signal == SIGTERM ? EXIT_TERMINATED : rc;
+    }
+    if (!a->finished) {   /* what granite compare looks for: a run made to its end */
+        char line[200];
+        snprintf(line, sizeof line, "finished t = %g s, %ld steps\n", gr_sim_time(sim),
+                 gr_sim_steps(sim));
+        int rc = update_run_args(a, run, line);
+        if (rc)
+            return rc;
     }
     if (!a->quiet) {
         fprintf(stderr, "granite: done: t = %g s, %ld steps, results in %s/\n",
@@ -366,6 +465,10 @@ int cmd_run(int argc, char **argv)
     if (rc)
         return rc;
     char *keep = NULL;
+    if (a.accept_changes && !a.resume) {
+        fprintf(stderr, "granite run: --accept-changes goes with --resume DIR\n");
+        return EXIT_USAGE;
+    }
     if (a.resume) {
         if (a.scenario || a.nsets || a.force) {
             fprintf(stderr, "granite run: --resume DIR takes the scenario, --set and --force "
@@ -379,14 +482,15 @@ int cmd_run(int argc, char **argv)
         }
     }
     gr_run_options opt = {.out_dir = a.out_dir, .force = a.force, .threads = a.threads,
-                          .progress = a.quiet ? 0 : isatty(2) ? 2 : 1, .stop = &stop_signal};
+                          .progress = a.quiet ? 0 : isatty(2) ? 2 : 1, .stop = &stop_signal,
+                          .run_id = a.run_id, .accept_changes = a.accept_changes};
     cli_options(&opt);
     gr_registry *reg = NULL;
     gr_scenario *sc = NULL;
     gr_run *run = NULL;
     rc = open_run(&a, &opt, &reg, &sc, &run);
     if (!rc && !a.resume)
-        rc = save_run_args(&a);
+        rc = save_run_args(&a, run);
     if (!rc) {
         catch_signals();
         rc = run_sim(run, &a);
