@@ -27,7 +27,7 @@ mkdir -p "$work"
 
 if [ -z "${PACK_VTU:-}" ]; then
     "$granite" run "$root/studies/belt_vortex/scenarios/belt_vortex.cfg" --set 'stages.[1].duration=0.0' \
-        --set output.figures=false --threads "$threads" -o "$work/pack"
+        --set output.figures=false --threads "$threads" --overwrite -o "$work/pack"
     PACK_VTU=$(ls "$work"/pack/particles_*.vtu | sort | tail -1)
 fi
 echo "prepare.sh: packing from $PACK_VTU"
@@ -37,7 +37,7 @@ prev=$work/start/packing.csv
 for step in ${SCHEDULE:-1e8:0.3 1e9:0.3 1e10:0.15}; do
     e=${step%%:*}
     "$granite" run "$here/relax.cfg" --threads "$threads" --set "particles.[0].path=$prev" \
-        --set "materials.[0].E=$e" --set "stages.[0].duration=${step#*:}" -o "$work/relax_$e" \
+        --set "materials.[0].E=$e" --set "stages.[0].duration=${step#*:}" --overwrite -o "$work/relax_$e" \
         > "$work/relax_$e.log" 2>&1 || { tail -5 "$work/relax_$e.log" >&2; exit 1; }
     grep '^granite: done' "$work/relax_$e.log" || true
     vtu=$(ls "$work"/relax_$e/particles_*.vtu | sort | tail -1)

@@ -79,6 +79,9 @@ run_one() {
         cmd=(lmp -nocite -log none -in "$here/in.lammps" -var data "$dir/data.lammps"
              -var steps "$s" -var xlo "$xlo" -var xhi "$xhi") ;;
     esac
+    # a used folder is refused (granite run --overwrite); removed here, untimed, so an
+    # older build (GRANITE_BASE) that lacks the option runs the same command
+    rm -rf "$work/out_granite"
     if ! (cd "$work" && "$TIME" -f '%e %U %S %M' -o "$work/time.txt" "${cmd[@]}" > "$log" 2>&1); then
         tail -5 "$log" >&2
         die "$code ($tag) failed; log: $log"
@@ -114,7 +117,7 @@ if [ "${CHECK:-0}" = 1 ] && [ "$codes" = "granite liggghts lammps" ]; then
     dur=$(python3 -c "print(repr($steps * 1e-6))")
     "$granite" run "$here/granite_belt.cfg" --quiet --threads "$threads" \
         --set "particles.[0].path=$work/scene/packing.csv" --set "stages.[0].duration=$dur" \
-        --set output.vtk=true -o "$work/out_check" > "$work/granite_check.log" 2>&1 ||
+        --set output.vtk=true --overwrite -o "$work/out_check" > "$work/granite_check.log" 2>&1 ||
         die "granite check run failed; log: $work/granite_check.log"
     python3 "$here/check.py" "$steps" "$(ls "$work"/out_check/particles_*.vtu | sort | tail -1)" \
         "$work/liggghts_run$runs.log" "$work/lammps_run$runs.log"

@@ -54,6 +54,7 @@ for r in $(seq 0 "$runs"); do         # round 0: 0 steps, the set-up time subtra
     for variant in dlopen builtin; do
         bin=$granite
         [ "$variant" = builtin ] && bin=$builtin
+        rm -rf "$work/out_$variant"   # a used folder is refused; removed untimed
         "$TIME" -f '%e %U %S' -o "$work/time.txt" "$bin" run "$peers/granite_belt.cfg" \
             --quiet --threads "$threads" --set "particles.[0].path=$work/packing.csv" \
             --set "stages.[0].duration=$d" -o "$work/out_$variant" > "$work/log.txt" 2>&1 || {

@@ -71,6 +71,7 @@ run_one() {
     local dur wall=0 cpu=0 ps=0 rss=0 contacts=0 w c
     dur=$(python3 -c "print(repr($steps * 1e-6))")
     for _ in $(seq 1 "$reps"); do
+        rm -rf "$work/out"   # a used folder is refused (granite run --overwrite); untimed
         if ! "$TIME" -f '%M' -o "$work/time.txt" "${launch[@]}" "$granite" run "$peers/granite_belt.cfg" \
             --threads "$t" --set "particles.[0].path=$dir/packing.csv" \
             --set "stages.[0].duration=$dur" --set "walls.AB.point=[$XLO,0.0]" \

@@ -9,6 +9,8 @@
 
 /* the study a scenario names with study = { name = "belt_vortex"; ... } */
 extern const gr_study gr_belt_vortex_study;
+/* the names (fnmatch patterns) of the files it writes into a run's folder; NULL-terminated */
+extern const char *const gr_belt_vortex_files[];
 
 /* figures.c: the paper's pictures, drawn with cairo */
 int bv_fig_layers(gr_sim *sim, const double box[4], const char *caption, const char *path,

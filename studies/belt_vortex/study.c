@@ -294,3 +294,9 @@ const gr_study gr_belt_vortex_study = {
     .create = study_create,
     .observer = &observer,
 };
+
+/* what the study writes into a run's folder (report.c, study.c; compare.c into DIR_B), so
+ * a run that replaces another in its folder removes them: never a report of another run */
+const char *const gr_belt_vortex_files[] = {"tracks.csv", "report.md", "fig3_layers_*.png",
+                                            "fig4_trajectories.png", "fig5_stresses.png",
+                                            "compare.md", NULL};

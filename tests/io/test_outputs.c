@@ -1,5 +1,7 @@
 /* What reaches a run's folder (issue #21): no non-finite value or guard-tripping state in
- * walls.csv, the frames or the checkpoint, even with --force and a step far too large. */
+ * walls.csv, the frames or the checkpoint, even with --force and a step far too large; and
+ * never the files of two runs: a used folder is refused unless --overwrite, which removes
+ * the earlier run's files once the new scenario has passed. */
 #include "support.h"
 #include "cli.h"
 
@@ -133,10 +135,153 @@ static void no_bad_state_in_any_file(void **state)
     fclose(opt.log);
 }
 
+/* 40 grains settling for DURATION s, a frame every 2 ms */
+static const char *settle_scene(const char *name, double duration)
+{
+    static char text[2000];
+    snprintf(text, sizeof text,
+             "dimension = 2;\n"
+             "gravity = [0.0, -9.81];\n"
+             "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+             "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; "
+             "}; };\n"
+             "walls = ( { name = \"BC\"; law = \"wall\"; point = [0.0, 0.0]; normal = [0.0, "
+             "1.0]; } );\n"
+             "particles = ( { generator = \"random\"; count = 40; min = [-0.05, 0.0]; max = "
+             "[0.05, 0.05];\n  radius = [0.002, 0.003]; seed = 3; } );\n"
+             "time = { duration = %g; };\n"
+             "output = { every = 0.002; figures = false; };\n", duration);
+    return t_write(name, text);
+}
+
+/* "name cksum" of every file of dir, sorted: equal images, untouched files */
+static char *folder_image(const char *dir)
+{
+    char cmd[1600], path[700];
+    snprintf(path, sizeof path, "%.600s.image", dir);
+    snprintf(cmd, sizeof cmd, "cd '%s' && for f in $(ls | sort); do echo \"$f $(cksum < "
+             "\"$f\")\"; done > '%s'", dir, path);
+    assert_int_equal(system(cmd), 0);
+    char *text = t_read(path);
+    assert_non_null(text);
+    return text;
+}
+
+static int exists(const char *dir, const char *name)
+{
+    char path[900];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "r");
+    if (f)
+        fclose(f);
+    return f != NULL;
+}
+
+/* the number of particles_*.vtu files in dir */
+static int count_frames(const char *dir)
+{
+    int n = 0;
+    DIR *dd = opendir(dir);
+    assert_non_null(dd);
+    for (struct dirent *e; (e = readdir(dd));)
+        n += !strncmp(e->d_name, "particles_", 10) && strstr(e->d_name, ".vtu");
+    closedir(dd);
+    return n;
+}
+
+/* run A, with the study's files and a user's file beside it, then attempts of run B into
+ * the same folder */
+static void used_folder_refused(void **state)
+{
+    (void)state;
+    char dir[600], args[1400], cmd[1400], *out;
+    snprintf(dir, sizeof dir, "%s/used", t_tmpdir());
+    snprintf(args, sizeof args, "run %s -o %s -q", settle_scene("a.cfg", 0.04), dir);
+    assert_int_equal(t_cli(NULL, args, &out), 0);
+    free(out);
+    int frames_a = count_frames(dir);
+    snprintf(cmd, sizeof cmd, "cd %s && echo old > report.md && echo old > tracks.csv && "
+             "echo old > fig4_trajectories.png && echo old > fig3_layers_0.png && "
+             "echo mine > notes.txt", dir);
+    assert_int_equal(system(cmd), 0);
+    char *before = folder_image(dir);
+    const char *cfg_b = settle_scene("b.cfg", 0.01);
+
+    snprintf(args, sizeof args, "run %s -o %s -q", cfg_b, dir);
+    int rc = t_cli(NULL, args, &out);
+    print_message("into a used folder: exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_USAGE);
+    assert_has(out, dir);
+    assert_has(out, "already holds a run");
+    assert_has(out, "--overwrite");
+    free(out);
+    char *after = folder_image(dir);
+    assert_string_equal(before, after);
+    free(after);
+
+    /* --overwrite with a scenario that does not pass: the earlier run stays whole */
+    snprintf(args, sizeof args, "run %s -o %s -q --overwrite --set time.duration=-1", cfg_b,
+             dir);
+    rc = t_cli(NULL, args, &out);
+    print_message("--overwrite, a bad scenario: exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_INPUT);
+    free(out);
+    after = folder_image(dir);
+    assert_string_equal(before, after);
+    free(after);
+    free(before);
+
+    /* --overwrite: only B's files, the user's file kept */
+    snprintf(args, sizeof args, "run %s -o %s -q --overwrite", cfg_b, dir);
+    assert_int_equal(t_cli(NULL, args, &out), 0);
+    free(out);
+    int frames_b = count_frames(dir);
+    print_message("frames: run A %d, run B %d after --overwrite\n", frames_a, frames_b);
+    assert_true(frames_b > 0 && frames_b < frames_a);
+    char path[900];
+    snprintf(path, sizeof path, "%s/particles.pvd", dir);
+    char *pvd = t_read(path);
+    int listed = 0;
+    for (const char *p = pvd; (p = strstr(p, "<DataSet")); p++)
+        listed++;
+    free(pvd);
+    assert_int_equal(listed, frames_b);   /* no frame the .pvd does not list */
+    assert_false(exists(dir, "report.md") || exists(dir, "tracks.csv") ||
+                 exists(dir, "fig4_trajectories.png") || exists(dir, "fig3_layers_0.png"));
+    assert_true(exists(dir, "notes.txt") && exists(dir, "walls.csv"));
+    snprintf(path, sizeof path, "%s/run.args", dir);
+    char *args_b = t_read(path);
+    assert_has(args_b, "b.cfg");
+    free(args_b);
+}
+
+/* a folder without a run's files (empty, or a user's files only) is used as it is; and
+ * --overwrite belongs to a new run, not to --resume */
+static void unused_folder_accepted(void **state)
+{
+    (void)state;
+    char dir[600], args[1400], *out;
+    snprintf(dir, sizeof dir, "%s", t_tmpdir());   /* exists, empty */
+    snprintf(args, sizeof args, "run %s -o %s -q", settle_scene("c.cfg", 0.004), dir);
+    int rc = t_cli(NULL, args, &out);
+    print_message("an empty folder: exit %d: %s", rc, out);
+    assert_int_equal(rc, 0);
+    free(out);
+    assert_true(exists(dir, "walls.csv"));
+    snprintf(args, sizeof args, "run --resume %s -q --overwrite", dir);
+    rc = t_cli(NULL, args, &out);
+    print_message("--resume --overwrite: exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_USAGE);
+    assert_has(out, "--overwrite");
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(no_bad_state_in_any_file),
+        cmocka_unit_test(used_folder_refused),
+        cmocka_unit_test(unused_folder_accepted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -397,8 +397,8 @@ static void late_errors_found_before_writing(void **state)
     for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
         const char *cfg = t_write("staged.cfg", staged(bad[k].loading, bad[k].walls));
         for (int run = 0; run < 2; run++) {
-            if (run)
-                snprintf(args, sizeof args, "run %s -o %s -q", cfg, dir);
+            if (run)   /* --overwrite: even told to replace it, a refused input keeps it */
+                snprintf(args, sizeof args, "run %s -o %s -q --overwrite", cfg, dir);
             else
                 snprintf(args, sizeof args, "check %s", cfg);
             int rc = t_cli("GRANITE_NO_CACHE=1", args, &out);

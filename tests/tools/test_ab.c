@@ -122,10 +122,46 @@ static void rolling_laws_side_by_side(void **state)
                  angle[2]);
 }
 
+/* a variant's folder that holds an earlier run is refused before any variant runs, and
+ * --overwrite replaces it (the pile cut to a few steps: the folders are what is tested) */
+static void used_variant_folder_refused(void **state)
+{
+    (void)state;
+    const char *dir = t_tmpdir();
+    char args[2048], path[700], *out;
+    const char *quick = " --set stages.[0].duration=0.002 --set stages.[0].min_time=0.001 --set output.every=0.001 --quiet";
+    snprintf(args, sizeof args, "ab " SCENE " --a contact.rolling.mu_r=0.0 --b "
+             "contact.rolling.mu_r=0.2%s -o %s", quick, dir);
+    int rc = t_cli(NULL, args, &out);
+    print_message("first: exit %d\n", rc);
+    assert_int_equal(rc, 0);
+    free(out);
+    snprintf(path, sizeof path, "%s/b/walls.csv", dir);
+    char *first = t_read(path);
+    assert_non_null(first);
+    rc = t_cli(NULL, args, &out);
+    print_message("again: exit %d: %s", rc, out);
+    assert_int_equal(rc, 2);
+    assert_non_null(strstr(out, "already holds a run"));
+    assert_non_null(strstr(out, "--overwrite"));
+    free(out);
+    char *kept = t_read(path);
+    assert_string_equal(first, kept);
+    free(kept);
+    free(first);
+    size_t n = strlen(args);
+    snprintf(args + n, sizeof args - n, " --overwrite");
+    rc = t_cli(NULL, args, &out);
+    print_message("--overwrite: exit %d\n", rc);
+    assert_int_equal(rc, 0);
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(help_and_usage_errors),
+        cmocka_unit_test(used_variant_folder_refused),
         cmocka_unit_test(none_empties_a_slot),
         cmocka_unit_test(rolling_laws_side_by_side),
     };

@@ -4,7 +4,7 @@ set(GR_DEFAULT_C ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.c)
 add_custom_command(OUTPUT ${GR_DEFAULT_C}
   COMMAND ${CMAKE_COMMAND} -DIN=${GR_DEFAULT_CFG} -DOUT=${GR_DEFAULT_C} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   DEPENDS ${GR_DEFAULT_CFG} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake)
-add_executable(granite_cli main.c commands.c ab.c plugin_check.c ${GR_DEFAULT_C})
+add_executable(granite_cli main.c commands.c ab.c outdir.c plugin_check.c ${GR_DEFAULT_C})
 target_include_directories(granite_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(granite_cli PROPERTIES OUTPUT_NAME granite
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}

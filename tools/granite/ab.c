@@ -39,6 +39,7 @@ typedef struct ab_args {
     double settle_ke;                  /* J per particle; <= 0: the default */
     int up;                            /* vertical axis for the angle of repose */
     int force, quiet;
+    int overwrite;                     /* --overwrite: variants replace earlier runs */
 } ab_args;
 
 /* what one run gives; NaN where a value does not exist (no settling, no pile) */
@@ -58,11 +59,14 @@ static void ab_usage(FILE *f)
     fprintf(f,
             "usage: granite ab SCENARIO --a key=value [--a key=value]... --b key=value...\n"
             "                  [--c key=value]... [--variant NAME:key=value]... [--set k=v]...\n"
-            "                  [-o DIR] [--settle-ke J] [--up x|y|z] [--force] [--quiet]\n"
+            "                  [-o DIR] [--settle-ke J] [--up x|y|z] [--force] [--overwrite]\n"
+            "                  [--quiet]\n"
             "\n"
             "Runs SCENARIO once per variant and writes a side-by-side table of observables to\n"
             "stdout, DIR/ab.md and DIR/ab.csv (default DIR: ab-out); each variant's own run\n"
-            "output (walls.csv, VTK) goes to DIR/NAME/.\n"
+            "output (walls.csv, VTK) goes to DIR/NAME/; a DIR/NAME/ that holds an earlier\n"
+            "run is refused (exit 2) unless --overwrite, which removes that run's files once\n"
+            "the variant's scenario has passed its checks.\n"
             "\n"
             "  --NAME key=value        adds a --set override to variant NAME (any name of\n"
             "                          letters, digits and _, e.g. --a, --b, --soft); two or\n"
@@ -155,6 +159,10 @@ static int parse_option(ab_args *a, int argc, char **argv, int *k)
     int takes = !strcmp(s, "-o") || !strcmp(s, "--out") || !strcmp(s, "--set") ||
                 !strcmp(s, "--settle-ke") || !strcmp(s, "--variant") || !strcmp(s, "--up") ||
                 (s[0] == '-' && s[1] == '-' && is_name(s + 2));
+    if (!strcmp(s, "--overwrite")) {
+        a->overwrite = 1;
+        return EXIT_OK;
+    }
     if (!strcmp(s, "--force") || !strcmp(s, "--quiet") || !strcmp(s, "-q")) {
         *(s[2] == 'f' ? &a->force : &a->quiet) = 1;
         return EXIT_OK;
@@ -313,6 +321,12 @@ static int run_variant(const ab_args *a, const variant *v, gr_registry *reg, ab_
         gr_run_create(sc, reg, &opt, &run, &d)) {
         gr_scenario_free(sc);
         return fail_into(o, &d);
+    }
+    if (a->overwrite && cli_outdir_clear(dir)) {   /* the variant passed: its old run goes */
+        gr_run_destroy(run);
+        gr_scenario_free(sc);
+        snprintf(o->error, sizeof o->error, "cannot remove the earlier run in %.900s", dir);
+        return o->rc = EXIT_IO;
     }
     gr_sim *sim = gr_run_sim(run);
     st.threshold = a->settle_ke > 0 ? a->settle_ke : default_threshold(sim);
@@ -539,6 +553,12 @@ int cmd_ab(int argc, char **argv)
     int rc = parse_ab_args(argc, argv, &a);
     if (rc)
         return rc;
+    for (int k = 0; k < a.nv; k++) {   /* every variant's folder, before any runs */
+        char dir[4096];
+        snprintf(dir, sizeof dir, "%s/%s", a.out_dir, a.v[k].name);
+        if ((rc = cli_outdir_check("ab", dir, a.overwrite)))
+            return rc;
+    }
     gr_diag d = {0};
     gr_registry *reg = NULL;
     if (gr_registry_open(NULL, &reg, &d))

@@ -24,6 +24,11 @@ int cli_fail(const gr_diag *d);
 /* run options the library leaves to its caller (environment, studies) */
 void cli_options(gr_run_options *opt);
 void cli_report_problems(const gr_registry *reg);
+/* outdir.c: a folder holding an earlier run's files is refused (EXIT_USAGE, the message
+ * says --overwrite) unless overwrite; cli_outdir_clear removes those files (EXIT_IO when
+ * one cannot be) */
+int cli_outdir_check(const char *cmd, const char *dir, int overwrite);
+int cli_outdir_clear(const char *dir);
 int cmd_run(int argc, char **argv);
 int cmd_check(int argc, char **argv);
 int cmd_plugins(int argc, char **argv);

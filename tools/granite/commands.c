@@ -74,6 +74,7 @@ typedef struct run_args {
     const char *resume;     /* --resume DIR */
     int force, quiet, threads;
     int accept_changes;     /* --accept-changes (with --resume) */
+    int overwrite;          /* --overwrite: a new run replaces the one in its folder */
     uint64_t run_id;        /* from DIR/run.args on --resume; 0: none recorded */
     int finished;           /* DIR/run.args says the run finished */
 } run_args;
@@ -138,6 +139,8 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
             a->force = 1;
         } else if (!strcmp(s, "--accept-changes") && !strcmp(cmd, "run")) {
             a->accept_changes = 1;
+        } else if (!strcmp(s, "--overwrite") && !strcmp(cmd, "run")) {
+            a->overwrite = 1;
         } else if (!strcmp(s, "--quiet") || !strcmp(s, "-q")) {
             a->quiet = 1;
         } else if (s[0] == '-' && s[1]) {
@@ -436,7 +439,7 @@ int cmd_run(int argc, char **argv)
 {
     if (wants_help(argc, argv)) {
         printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--preset fast|paper]"
-               "\n                   [--threads N] [--force] [--quiet]\n"
+               "\n                   [--threads N] [--force] [--overwrite] [--quiet]\n"
                "       granite run --resume DIR [--threads N] [--quiet]\n\n"
                "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
                "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
@@ -450,6 +453,9 @@ int cmd_run(int argc, char **argv)
                "GRANITE_CACHE_DIR (default ~/.cache/granite) while the scene is unchanged;\n"
                "GRANITE_NO_CACHE=1 recomputes. Progress goes to stderr: a live line on a terminal, a line every 10 s\n"
                "otherwise, none with --quiet.\n\n"
+               "A folder that holds an earlier run's files is refused (exit 2), so two runs\n"
+               "never mix; --overwrite removes that run's files (frames, walls.csv, report,\n"
+               "figures, tracks, checkpoint) once the new scenario has passed its checks.\n\n"
                "Checkpoints: DIR/checkpoint.ckpt is rewritten (atomically) every\n"
                "output.checkpoint_every seconds of simulated time (default a tenth of each\n"
                "stage; 0: only at the end and on a signal). SIGINT (Ctrl-C) or SIGTERM finish\n"
@@ -469,6 +475,13 @@ int cmd_run(int argc, char **argv)
         fprintf(stderr, "granite run: --accept-changes goes with --resume DIR\n");
         return EXIT_USAGE;
     }
+    if (a.overwrite && a.resume) {
+        fprintf(stderr, "granite run: --overwrite starts a new run; --resume DIR continues the "
+                "one in DIR\n");
+        return EXIT_USAGE;
+    }
+    if (!a.resume && (rc = cli_outdir_check("run", a.out_dir, a.overwrite)))
+        return rc;   /* before anything is built or written */
     if (a.resume) {
         if (a.scenario || a.nsets || a.force) {
             fprintf(stderr, "granite run: --resume DIR takes the scenario, --set and --force "
@@ -489,6 +502,8 @@ int cmd_run(int argc, char **argv)
     gr_scenario *sc = NULL;
     gr_run *run = NULL;
     rc = open_run(&a, &opt, &reg, &sc, &run);
+    if (!rc && !a.resume && a.overwrite)   /* the scenario passed: the old run can go */
+        rc = cli_outdir_clear(a.out_dir);
     if (!rc && !a.resume)
         rc = save_run_args(&a, run);
     if (!rc) {
