@@ -277,6 +277,12 @@ GR_API int gr_flow_field_sample(gr_flow_field *ff, const gr_sim *sim, gr_diag *d
 GR_API int gr_flow_field_samples(const gr_flow_field *ff);
 GR_API gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, double core_level);
 GR_API void gr_flow_field_free(gr_flow_field *ff);
+/* the whole field as bytes (malloc'd *data, *n: its box, grid and every sample), so an
+ * observer can keep it in a checkpoint; gr_flow_field_load makes the field back from them
+ * (GR_ERR_INVALID, naming `what`, for bytes that are not such a field) */
+GR_API int gr_flow_field_save(const gr_flow_field *ff, void **data, size_t *n, gr_diag *d);
+GR_API int gr_flow_field_load(const void *data, size_t n, const char *what,
+                              gr_flow_field **out, gr_diag *d);
 
 #ifdef __cplusplus
 }

@@ -5,6 +5,7 @@
 #include <granite/granite.h>
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -41,11 +42,11 @@ void gr_flow_field_free(gr_flow_field *ff)
 
 int gr_flow_field_samples(const gr_flow_field *ff) { return ff->nsamp; }
 
-static int grow(gr_flow_field *ff)
+/* room for cap samples */
+static int reserve(gr_flow_field *ff, int cap)
 {
-    if (ff->nsamp < ff->cap)
+    if (cap <= ff->cap)
         return GR_OK;
-    int cap = ff->cap ? 2 * ff->cap : 64;
     size_t cells = (size_t)ff->gx * (size_t)ff->gy;
     double *u = realloc(ff->u, (size_t)cap * cells * sizeof *u);
     if (u)
@@ -56,6 +57,68 @@ static int grow(gr_flow_field *ff)
     if (!u || !v)
         return GR_ERR_NOMEM;
     ff->cap = cap;
+    return GR_OK;
+}
+
+static int grow(gr_flow_field *ff)
+{
+    return ff->nsamp < ff->cap ? GR_OK : reserve(ff, ff->cap ? 2 * ff->cap : 64);
+}
+
+/* layout: box (4 doubles), int32 gx, gy, nsamp, then u and v (nsamp * gx * gy doubles) */
+#define FF_HEAD (4 * sizeof(double) + 3 * sizeof(int32_t))
+
+int gr_flow_field_save(const gr_flow_field *ff, void **data, size_t *n, gr_diag *d)
+{
+    size_t cells = (size_t)ff->gx * (size_t)ff->gy * (size_t)ff->nsamp;
+    size_t len = FF_HEAD + 2 * cells * sizeof(double);
+    unsigned char *p = malloc(len);
+    if (!p)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory saving the flow field");
+    int32_t g[3] = {ff->gx, ff->gy, ff->nsamp};
+    memcpy(p, ff->box, sizeof ff->box);
+    memcpy(p + sizeof ff->box, g, sizeof g);
+    if (cells) {
+        memcpy(p + FF_HEAD, ff->u, cells * sizeof(double));
+        memcpy(p + FF_HEAD + cells * sizeof(double), ff->v, cells * sizeof(double));
+    }
+    *data = p;
+    *n = len;
+    return GR_OK;
+}
+
+int gr_flow_field_load(const void *data, size_t n, const char *what, gr_flow_field **out,
+                       gr_diag *d)
+{
+    const unsigned char *p = data;
+    int32_t g[3];
+    *out = NULL;
+    if (n < FF_HEAD)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: the flow field is truncated (%zu bytes)",
+                           what, n);
+    memcpy(g, p + 4 * sizeof(double), sizeof g);
+    /* the grid's own bounds (8..200 by 4..200) before any size is computed from it */
+    if (g[0] < 8 || g[0] > 200 || g[1] < 4 || g[1] > 200 || g[2] < 0 ||
+        n != FF_HEAD + 2 * (size_t)g[0] * (size_t)g[1] * (size_t)g[2] * sizeof(double))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: not a flow field (grid %d x %d, %d samples, "
+                           "%zu bytes)", what, g[0], g[1], g[2], n);
+    gr_flow_field *ff = calloc(1, sizeof *ff);
+    if (!ff)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    memcpy(ff->box, p, sizeof ff->box);
+    ff->gx = g[0];
+    ff->gy = g[1];
+    size_t cells = (size_t)g[0] * (size_t)g[1] * (size_t)g[2];
+    if (reserve(ff, g[2] > 64 ? g[2] : 64)) {
+        gr_flow_field_free(ff);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
+    ff->nsamp = g[2];
+    if (cells) {
+        memcpy(ff->u, p + FF_HEAD, cells * sizeof(double));
+        memcpy(ff->v, p + FF_HEAD + cells * sizeof(double), cells * sizeof(double));
+    }
+    *out = ff;
     return GR_OK;
 }
 

@@ -27,5 +27,12 @@ typedef struct bv_study {
 
 /* tracks.csv, the figures and report.md of a finished record */
 int bv_report(gr_run *run, const bv_record *r, gr_diag *d);
+void bv_record_free(bv_record *r);
+/* persist.c: a record (or none: r NULL) as bytes for the run's checkpoint, nwalls walls'
+ * series; bv_record_load makes it back (*out NULL for none), refusing torn bytes with a
+ * message naming `what` */
+int bv_record_save(const bv_record *r, int nwalls, void **data, size_t *n, gr_diag *d);
+int bv_record_load(const void *data, size_t n, const char *what, bv_record **out,
+                   gr_diag *d);
 
 #endif

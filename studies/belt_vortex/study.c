@@ -22,7 +22,7 @@ static const gr_param_spec spec[] = {
     {.name = NULL}
 };
 
-static void record_free(bv_record *r)
+void bv_record_free(bv_record *r)
 {
     if (!r)
         return;
@@ -44,7 +44,7 @@ static void study_destroy(void *self)
     bv_study *s = self;
     if (!s)
         return;
-    record_free(s->rec);
+    bv_record_free(s->rec);
     free(s->record_name);
     free(s);
 }
@@ -192,11 +192,43 @@ static int on_stage_begin(void *self, gr_run *run, int stage, int resumed, gr_di
     bv_study *s = self;
     if (stage != recorded_stage(s, run) || s->rec)
         return GR_OK;
+    /* resumed without a record: the checkpoint was written by a granite that kept none */
     int rc = record_begin(s, run, stage, d);
     if (!rc && s->rec && resumed)
         fprintf(gr_run_log(run), "granite: note: the figures and report of stage '%s' cover "
                 "the part after the resume (t >= %g s); walls.csv and the frames are whole\n",
                 gr_run_stage_name(run, stage), gr_sim_time(gr_run_sim(run)));
+    return rc;
+}
+
+static int walls_kept(gr_run *run)
+{
+    int n = gr_sim_wall_count(gr_run_sim(run));
+    return n < BV_MAXW ? n : BV_MAXW;
+}
+
+/* the record into the run's checkpoint, so a resumed run's report covers the whole stage */
+static int on_save(void *self, gr_run *run, void **data, size_t *n, gr_diag *d)
+{
+    const bv_study *s = self;
+    return bv_record_save(s->rec, walls_kept(run), data, n, d);
+}
+
+static int on_restore(void *self, gr_run *run, const void *data, size_t n, gr_diag *d)
+{
+    bv_study *s = self;
+    bv_record *r = NULL;
+    int rc = bv_record_load(data, n, "checkpoint", &r, d);
+    if (!rc && r && r->stage >= gr_run_stage_count(run)) {
+        rc = gr_diag_set(d, GR_ERR_INVALID, "checkpoint: the belt_vortex record names stage "
+                         "%d, the run has %d", r->stage, gr_run_stage_count(run));
+        bv_record_free(r);
+        return rc;
+    }
+    if (!rc) {
+        bv_record_free(s->rec);
+        s->rec = r;
+    }
     return rc;
 }
 
@@ -284,6 +316,8 @@ static const gr_observer observer = {
     .end_tick = on_end_tick,
     .destroy = study_destroy,
     .needs_wall_totals = 1,
+    .save = on_save,
+    .restore = on_restore,
 };
 
 const gr_study gr_belt_vortex_study = {

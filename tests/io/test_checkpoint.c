@@ -300,6 +300,54 @@ static void corrupt_cache_is_ignored(void **state)
     free(y);
 }
 
+/* The flow field an observer keeps in a checkpoint: saved and loaded back it gives the same
+ * vortex and the same bytes; bytes cut short or with a wrong grid are refused by name. */
+static void flow_field_round_trip(void **state)
+{
+    (void)state;
+    t_sim t;
+    t_sim_open(&t, "dimension = 2;\n"
+               "materials = ( { name = \"g\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+               "contact = { normal = { law = \"hertz\"; }; };\n"
+               "particles = ( { generator = \"random\"; count = 200; min = [0.0, 0.0]; "
+               "max = [0.1, 0.1]; radius = [0.002, 0.002]; seed = 5;\n"
+               "  velocity = [0.1, 0.0]; } );\n"
+               "time = { step = 1.0e-6; duration = 1.0e-5; };\n", NULL, 0);
+    gr_diag d = {0};
+    gr_flow_field *ff, *back;
+    const double box[4] = {0.0, 0.0, 0.1, 0.1};
+    assert_int_equal(gr_flow_field_new(box, 0.01, &ff, &d), GR_OK);
+    for (int k = 0; k < 70; k++)   /* past the first 64 samples' room */
+        assert_int_equal(gr_flow_field_sample(ff, t.sim, &d), GR_OK);
+    void *a, *b;
+    size_t na, nb;
+    assert_int_equal(gr_flow_field_save(ff, &a, &na, &d), GR_OK);
+    assert_int_equal(gr_flow_field_load(a, na, "test", &back, &d), GR_OK);
+    assert_int_equal(gr_flow_field_samples(back), 70);
+    assert_int_equal(gr_flow_field_save(back, &b, &nb, &d), GR_OK);
+    assert_int_equal(na, nb);
+    assert_memory_equal(a, b, na);
+    gr_vortex v1 = gr_flow_field_vortex(ff, 10, 0.6), v2 = gr_flow_field_vortex(back, 10, 0.6);
+    assert_int_equal(v1.valid, v2.valid);
+    assert_true(v1.cx == v2.cx || (isnan(v1.cx) && isnan(v2.cx)));
+    gr_flow_field *none = NULL;
+    assert_int_equal(gr_flow_field_load(a, na - 8, "cut.ckpt", &none, &d), GR_ERR_INVALID);
+    print_message("cut short: %s\n", d.msg);
+    assert_non_null(strstr(d.msg, "cut.ckpt: not a flow field"));
+    assert_null(none);
+    int32_t huge = 100000;   /* the grid's width, after the box */
+    memcpy((char *)a + 4 * sizeof(double), &huge, sizeof huge);
+    assert_int_equal(gr_flow_field_load(a, na, "wide.ckpt", &none, &d), GR_ERR_INVALID);
+    assert_non_null(strstr(d.msg, "grid 100000 x"));
+    assert_int_equal(gr_flow_field_load(a, 3, "tiny.ckpt", &none, &d), GR_ERR_INVALID);
+    assert_non_null(strstr(d.msg, "tiny.ckpt: the flow field is truncated"));
+    free(a);
+    free(b);
+    gr_flow_field_free(ff);
+    gr_flow_field_free(back);
+    t_sim_close(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -309,6 +357,7 @@ int main(void)
         cmocka_unit_test(other_scene_refused),
         cmocka_unit_test(real_file_loads),
         cmocka_unit_test(corrupt_cache_is_ignored),
+        cmocka_unit_test(flow_field_round_trip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -39,7 +39,8 @@ static const char *SCENE =
     "particles = ( { generator = \"random\"; count = 300; min = [-0.05, 0.0]; max = [0.05, 0.2];\n"
     "  radius = [0.002, 0.003]; seed = 7; material = \"glass\"; } );\n"
     "time = { step = \"auto\"; fraction = 0.2; };\n"
-    "output = { every = 0.02; checkpoint_every = 0.05; figures = false; };\n"
+    "output = { every = 0.02; checkpoint_every = 0.05; };\n"
+    "study = { name = \"belt_vortex\"; snapshots = 3; picture_size = [200, 150]; };\n"
     "stages = (\n"
     "  { name = \"packing\"; duration = 0.3; delete_above = 0.06; layers = 4; cache = true;\n"
     "    walls = { AB = { speed = 0.0; }; BC = { speed = 0.0; }; CD = { speed = 0.0; }; }; },\n"
@@ -212,9 +213,15 @@ static void same_checkpoint(const char *a_dir, const char *b_dir)
     free(b);
 }
 
-/* every output of the resumed run equals the uninterrupted run's */
+/* every output of the resumed run equals the uninterrupted run's: the files the run
+ * writes as it goes and the study's records of the loading stage (tracks, figures, report) */
 static void same_outputs(const char *a_dir, const char *b_dir)
 {
+    static const char *const records[] = {"tracks.csv", "report.md", "fig4_trajectories.png",
+                                          "fig5_stresses.png", "fig3_layers_0.png",
+                                          "fig3_layers_1.png", "fig3_layers_2.png"};
+    for (size_t k = 0; k < sizeof records / sizeof *records; k++)
+        same_file(a_dir, b_dir, records[k]);
     same_file(a_dir, b_dir, "walls.csv");
     same_file(a_dir, b_dir, "particles.pvd");
     same_checkpoint(a_dir, b_dir);
@@ -234,7 +241,8 @@ static void same_outputs(const char *a_dir, const char *b_dir)
     char csv[700];
     snprintf(csv, sizeof csv, "%s/walls.csv", a_dir);
     print_message("identical: walls.csv (%d bytes), particles.pvd, checkpoint.ckpt (but for "
-                  "the run id) and %d frames\n", file_size(csv), frames);
+                  "the run id), %d frames, tracks.csv, report.md and the figures\n",
+                  file_size(csv), frames);
     assert_true(frames > 20);
 }
 
@@ -249,18 +257,18 @@ static void resume(const char *dir)
     free(out);
 }
 
-static void kill9_then_resume(void **state)
+/* killed after a checkpoint at t >= t_min, once walls.csv has gone on past it */
+static void kill9_after(const char *name, double t_min)
 {
-    (void)state;
     const char *full = reference();
     char dir[400], csv[500], csv_full[500];
-    snprintf(dir, sizeof dir, "%s/killed", base());
+    snprintf(dir, sizeof dir, "%s/%s", base(), name);
     snprintf(csv_full, sizeof csv_full, "%s/walls.csv", full);
     pid_t pid = spawn_run(dir);
     char ckpt[500];
     snprintf(ckpt, sizeof ckpt, "%s/checkpoint.ckpt", dir);
     snprintf(csv, sizeof csv, "%s/walls.csv", dir);
-    wait_checkpoint(dir, pid, 0.05);
+    wait_checkpoint(dir, pid, t_min);
     /* kill once walls.csv has rows past the checkpoint: the resumed run must drop them */
     for (int k = 0; k < 60000 && file_size(csv) <= checkpoint_csv_bytes(ckpt); k++)
         sleep_ms(1);
@@ -273,8 +281,24 @@ static void kill9_then_resume(void **state)
                   "(the whole run writes %d)\n", checkpoint_time(ckpt), file_size(csv),
                   checkpoint_csv_bytes(ckpt), file_size(csv_full));
     assert_true(file_size(csv) > checkpoint_csv_bytes(ckpt));
+    assert_true(checkpoint_time(ckpt) >= t_min);
     resume(dir);
     same_outputs(full, dir);
+}
+
+/* in the packing stage: the stage's cache, deletion and colouring still ahead */
+static void kill9_then_resume(void **state)
+{
+    (void)state;
+    kill9_after("killed", 0.05);
+}
+
+/* in the loading stage (0.3 s to 0.5 s), which the study records: its samples, tracks and
+ * snapshots up to the checkpoint come back from it, so the records equal the whole run's */
+static void kill9_in_recorded_stage(void **state)
+{
+    (void)state;
+    kill9_after("killed_recording", 0.36);
 }
 
 static void signal_then_resume(int sig, int want_rc)
@@ -471,6 +495,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(kill9_then_resume),
+        cmocka_unit_test(kill9_in_recorded_stage),
         cmocka_unit_test(sigint_saves_and_exits_130),
         cmocka_unit_test(sigterm_saves_and_exits_143),
         cmocka_unit_test(resume_finished_run_is_noop),
