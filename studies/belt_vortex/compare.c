@@ -137,11 +137,37 @@ static void write_table(FILE *f, const char *a, const char *b, const run_stats *
             B->rise, rel(B->rise, A->rise));
 }
 
-/* returns the CLI's exit codes: 0, 5 (a file could not be read or written) */
+/* A folder whose run.args carries a run identity (granite writes an "id" line) but no
+ * "finished" line holds a run that stopped before its end (interrupted, or refused by a
+ * guard): its records are not the scenario's. Older folders, without an id, pass. */
+static int unfinished(const char *dir)
+{
+    char path[4200], line[512];
+    snprintf(path, sizeof path, "%s/run.args", dir);
+    FILE *f = fopen(path, "r");
+    int id = 0, done = 0;
+    while (f && fgets(line, sizeof line, f)) {
+        id |= !strncmp(line, "id ", 3);
+        done |= !strncmp(line, "finished ", 9);
+    }
+    if (f)
+        fclose(f);
+    return id && !done;
+}
+
+/* returns the CLI's exit codes: 0, 3 (a run that did not finish), 5 (a file could not be
+ * read or written) */
 int bv_compare(const char *dir_a, const char *dir_b)
 {
     const char *dirs[2] = {dir_a, dir_b};
     run_stats A = {0}, B = {0};
+    for (int k = 0; k < 2; k++)
+        if (unfinished(dirs[k])) {
+            fprintf(stderr, "granite compare: %s/run.args: the run in %s did not finish "
+                    "(interrupted or stopped by an error: no 'finished' line); an interrupted "
+                    "run continues with granite run --resume %s\n", dirs[k], dirs[k], dirs[k]);
+            return 3;
+        }
     for (int k = 0; k < 2; k++)
         if (read_walls(dirs[k], k == 0 ? &A : &B) || read_tracks(dirs[k], k == 0 ? &A : &B)) {
             fprintf(stderr, "granite compare: %s has no walls.csv or tracks.csv (run it with "

@@ -133,6 +133,14 @@ static void no_bad_state_in_any_file(void **state)
     gr_scenario_free(sc);
     gr_registry_close(reg);
     fclose(opt.log);
+    /* a run stopped by its guard did not finish: granite compare refuses it by name */
+    snprintf(args, sizeof args, "compare %s %s", dir, dir);
+    rc = t_cli(NULL, args, &out);
+    print_message("compare with an unfinished run: exit %d: %s", rc, out);
+    assert_int_equal(rc, EXIT_INPUT);
+    assert_has(out, "did not finish");
+    assert_has(out, dir);
+    free(out);
 }
 
 /* 40 grains settling for DURATION s, a frame every 2 ms */
@@ -252,6 +260,7 @@ static void used_folder_refused(void **state)
     snprintf(path, sizeof path, "%s/run.args", dir);
     char *args_b = t_read(path);
     assert_has(args_b, "b.cfg");
+    assert_has(args_b, "\nfinished t = ");
     free(args_b);
 }
 
