@@ -9,7 +9,9 @@
 #define GR_FUZZ_NO_MAIN
 #include "fuzz_checkpoint.c"
 #include "fuzz_csv.c"
+#include "fuzz_initial.c"
 #include "fuzz_scenario.c"
+#include "fuzz_stages.c"
 
 #include "support.h"
 
@@ -77,6 +79,18 @@ static void csv_inputs(void **state)
     replay_all("csv", gr_fuzz_csv, 3);
 }
 
+static void stages_inputs(void **state)
+{
+    (void)state;
+    replay_all("stages", gr_fuzz_stages, 3);
+}
+
+static void initial_inputs(void **state)
+{
+    (void)state;
+    replay_all("initial", gr_fuzz_initial, 2);
+}
+
 static void checkpoint_inputs(void **state)
 {
     (void)state;
@@ -117,6 +131,8 @@ int main(void)
         cmocka_unit_test(scenario_inputs),
         cmocka_unit_test(csv_inputs),
         cmocka_unit_test(checkpoint_inputs),
+        cmocka_unit_test(stages_inputs),
+        cmocka_unit_test(initial_inputs),
         cmocka_unit_test(fresh_checkpoint_accepted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
