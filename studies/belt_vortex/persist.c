@@ -101,10 +101,11 @@ static void get(in *i, void *dst, size_t n)
     i->at += n;
 }
 
-/* an array of n doubles from the stream into a fresh buffer of room >= n (at least 64) */
+/* an array of n doubles from the stream into a fresh zeroed buffer of room >= n (a wall
+ * the record has no series of reads zeros, never uninitialised memory) */
 static double *get_doubles(in *i, size_t n, size_t room)
 {
-    double *a = malloc((room > n ? room : n) * sizeof *a + 1);
+    double *a = calloc((room > n ? room : n) + 1, sizeof *a);
     if (!a) {
         i->bad = 2;
         return NULL;
