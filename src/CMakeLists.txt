@@ -3,12 +3,13 @@
 # the shared library people use (only the gr_ functions of include/granite/ exported) and as
 # a static library with every symbol, for the white-box fuzz harnesses.
 set(GR_LIB_SOURCES
-  engine/chain.c engine/diag.c engine/guards.c engine/neighbor.c engine/pairs.c
+  engine/chain.c engine/diag.c engine/guards.c engine/initial.c engine/neighbor.c engine/pairs.c
   engine/contacts.c engine/particles.c engine/sim.c engine/state.c engine/step.c engine/threads.c engine/walls.c
   host/chain.c host/instance.c host/params.c host/registry.c
   io/cache.c io/checkpoint.c io/paraview.c io/vtk.c io/walls_csv.c
   observe/flow.c observe/heap.c observe/paired.c observe/series.c observe/window.c
-  scene/build.c scene/cache.c scene/generate.c scene/run.c scene/scenario.c scene/stages.c)
+  scene/build.c scene/cache.c scene/generate.c scene/run.c scene/scenario.c scene/stages.c
+  scene/identity.c scene/text.c)
 add_library(granite_objects OBJECT ${GR_LIB_SOURCES})
 set_target_properties(granite_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden)

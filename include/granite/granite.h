@@ -86,6 +86,9 @@ GR_API const char *gr_scenario_path(const gr_scenario *sc);
  * a seed has 1 + its index), modulo 2^32. The seed is a scenario value, so the packing
  * cache keeps replicates apart. k = 0 leaves the scenario as it is. */
 GR_API int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d);
+/* a canonical hash of the whole scenario after its --set overrides (names, types, values;
+ * not formatting or comments) */
+GR_API uint64_t gr_scenario_hash(const gr_scenario *sc);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */
@@ -180,6 +183,12 @@ typedef struct gr_observer {
     int (*end_tick)(void *self, int stage);
     void (*destroy)(void *self);
     int needs_wall_totals;    /* wall totals are summed for it even without walls.csv */
+    /* Appended (may be NULL): its state into every checkpoint and back on --resume, so a
+     * record of a resumed run equals an uninterrupted run's. save gives malloc'd bytes
+     * (*data, *n); restore gets them back, on a fresh observer, before the resumed stage's
+     * stage_begin (resumed = 1). */
+    int (*save)(void *self, gr_run *run, void **data, size_t *n, gr_diag *d);
+    int (*restore)(void *self, gr_run *run, const void *data, size_t n, gr_diag *d);
 } gr_observer;
 
 /* A study: a named observer with parameters, which a scenario selects with
@@ -213,11 +222,21 @@ typedef struct gr_run_options {
     const gr_study *const *studies;
     int nstudies;
     int wall_full_scan;       /* diagnosis: fixed walls see every particle every step */
+    /* Appended. The run's id (gr_run_identity), or 0 for a fresh one; gr_run_resume then
+     * refuses a checkpoint of another run. accept_changes: resume even when the scenario
+     * or a plugin version changed since the checkpoint (gr_run_accepted_changes says how). */
+    uint64_t run_id;
+    int accept_changes;
 } gr_run_options;
 
 GR_API int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options *opt,
                          gr_run **out, gr_diag *d);
 GR_API void gr_run_destroy(gr_run *run);
+/* What gr_run_execute would refuse for an input reason, said before anything is written
+ * (granite run and check call it after gr_run_create): a scenario with neither
+ * time.duration nor stages has nothing to run. A program that steps the simulation itself
+ * (gr_sim_step) needs neither. */
+GR_API int gr_run_validate(const gr_run *run, gr_diag *d);
 GR_API gr_sim *gr_run_sim(gr_run *run);
 /* Runs every stage to its end (or, after gr_run_resume, from where the checkpoint was
  * saved). With out_dir it writes out_dir/checkpoint.ckpt every output.checkpoint_every
@@ -246,6 +265,13 @@ GR_API int gr_run_adopt(gr_run *run, const gr_run *from, gr_diag *d);
  * (same threads). A truncated, corrupt or foreign file is refused and the run left
  * untouched. */
 GR_API int gr_run_resume(gr_run *run, const char *path, gr_diag *d);
+/* "key value" lines: id (the run's, hex), scenario_hash, granite (version), seed (each
+ * random or lattice fill's), plugin (slot or wall, name, version, file); valid while the
+ * run lives. granite run keeps them in DIR/run.args; every checkpoint carries them. */
+GR_API const char *gr_run_identity(const gr_run *run);
+/* after a gr_run_resume that accept_changes let through: what changed ("key: old -> new"
+ * items separated by "; "); NULL when nothing did */
+GR_API const char *gr_run_accepted_changes(const gr_run *run);
 /* the plugin chain, fields and passes (what `granite check` prints) */
 GR_API void gr_run_describe(const gr_run *run, FILE *f);
 /* time spent in the stepping loops so far (outputs and checkpoints written inside the loop
@@ -348,6 +374,12 @@ GR_API gr_vortex gr_flow_field_vortex(const gr_flow_field *ff, int from, int to,
 /* the grid: cells across and up, and the cell size along x (m) */
 GR_API void gr_flow_field_grid(const gr_flow_field *ff, int *gx, int *gy, double *hx);
 GR_API void gr_flow_field_free(gr_flow_field *ff);
+/* the whole field as bytes (malloc'd *data, *n: its box, grid and every sample), so an
+ * observer can keep it in a checkpoint; gr_flow_field_load makes the field back from them
+ * (GR_ERR_INVALID, naming `what`, for bytes that are not such a field) */
+GR_API int gr_flow_field_save(const gr_flow_field *ff, void **data, size_t *n, gr_diag *d);
+GR_API int gr_flow_field_load(const void *data, size_t n, const char *what,
+                              gr_flow_field **out, gr_diag *d);
 
 #ifdef __cplusplus
 }

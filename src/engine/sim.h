@@ -74,6 +74,26 @@ typedef struct gr_sim_tuning {
 /* Last step of the assembly: buffers, worker threads, the first neighbour list. */
 int gr_sim_start(gr_sim *sim, const gr_sim_tuning *t, gr_diag *d);
 
+/* ---- the state before the first step (initial.c) -------------------------------------- */
+
+typedef struct gr_initial_limits {
+    double max_overlap;        /* of the smaller radius, between particles */
+} gr_initial_limits;
+
+/* what a refusal is about: particle ids (-1: none) and a wall index (-1: none) */
+typedef struct gr_initial_fault {
+    int32_t id[2];
+    int wall;
+} gr_initial_fault;
+
+/* After gr_sim_start, before any step: refuses (GR_ERR_INVALID, naming the particles) a
+ * state no run should start from: non-finite values or unusable radii, two particles at one
+ * centre, pairs overlapping by more than max_overlap of the smaller radius, a centre outside
+ * a wall (the boundary's outside()), and a speed that crosses the neighbour skin (or
+ * guards.max_travel of the radius) in one step. Reads only. */
+int gr_sim_check_initial(const gr_sim *sim, const gr_initial_limits *lim, gr_initial_fault *f,
+                         gr_diag *d);
+
 /* ---- what a stage loop does ----------------------------------------------------------- */
 
 /* One step whose closing work (the parallel reduction, the closing half kick) may wait for
@@ -84,9 +104,11 @@ void gr_sim_settle(gr_sim *sim);
 void gr_sim_positions_changed(gr_sim *sim);
 /* forces for the current state, unless they are already those of this state */
 int gr_sim_ensure_forces(gr_sim *sim, gr_diag *d);
-/* the particles' state is finite (before a checkpoint: a bad state never replaces a good
- * one); no speed or energy verdict, so a checkpoint changes nothing the guards measure */
-int gr_sim_check_state(gr_sim *sim, gr_diag *d);
+/* Before an output instant's files or a checkpoint are written (guards on): every particle
+ * finite and within guards.max_travel per step, every pair within guards.max_overlap, the
+ * wall totals finite; a failure is the guard's GR_ERR_NUMERIC, so a bad state never reaches
+ * a file or replaces a good checkpoint. Reads only (no energy interval). */
+int gr_sim_check_output(const gr_sim *sim, gr_diag *d);
 /* a settled packing is reordered in space once at a stage start (large scenes only) */
 int gr_sim_reorder(gr_sim *sim, gr_diag *d);
 /* tunnelled particles now: stop or delete, as the escape setting says */

@@ -64,16 +64,19 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
     const config_t *cfg = &sc->cfg;
     int rc = gr_sc_keys(sc, config_root_setting(cfg),
                         "dimension,gravity,materials,contact,walls,particles,time,neighbor,"
-                        "measure,output,stages,title,boundary,guards,study", "scenario", d);
+                        "measure,output,stages,title,boundary,guards,study,checks", "scenario",
+                        d);
     if (rc)
         return rc;
+    /* required: a 2D scene read as 3D (the old default) runs, wrongly, without a word */
     const config_setting_t *dim = config_lookup(cfg, "dimension");
-    def->dim = 3;
-    if (dim && (config_setting_type(dim) != CONFIG_TYPE_INT ||
-                (config_setting_get_int(dim) != 2 && config_setting_get_int(dim) != 3)))
+    if (!dim)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: 'dimension' is missing: give dimension = 2; "
+                           "(the plane x-y, y up) or dimension = 3;", sc->path);
+    if (config_setting_type(dim) != CONFIG_TYPE_INT ||
+        (config_setting_get_int(dim) != 2 && config_setting_get_int(dim) != 3))
         return gr_diag_set(d, GR_ERR_INVALID, "%s: dimension must be 2 or 3", WHERE(dim));
-    if (dim)
-        def->dim = config_setting_get_int(dim);
+    def->dim = config_setting_get_int(dim);
     const config_setting_t *root = config_root_setting(cfg);
     if ((rc = gr_sc_vector(sc, root, "gravity", def->dim, def->gravity, d)))
         return rc;
@@ -257,9 +260,9 @@ static int read_stage(const gr_scenario *sc, const config_setting_t *g, gr_stage
     st->has_delete_above = da != NULL;
     if (!rc)
         rc = gr_sc_number(sc, g, "delete_above", -1e300, 1e300, &st->delete_above, d);
-    double layers = 0;
+    long long layers = 0;
     if (!rc)
-        rc = gr_sc_number(sc, g, "layers", 0, 1000, &layers, d);
+        rc = gr_sc_count(sc, g, "layers", 0, 1000, &layers, d);
     st->layers = (int)layers;
     st->walls = config_setting_get_member(g, "walls");
     if (!rc)
@@ -278,11 +281,15 @@ static int read_stages(gr_run *run, gr_diag *d)
     run->stages = calloc((size_t)(n ? n : 1), sizeof *run->stages);
     if (!run->stages)
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
-    if (n == 0) {   /* one stage from time.duration */
+    if (n == 0) {   /* one stage from time.duration, which is then required */
+        const config_setting_t *t = config_lookup(&sc->cfg, "time");
         run->nstages = 1;
         run->stages[0].name = strdup("run");
-        return gr_sc_number(sc, config_lookup(&sc->cfg, "time"), "duration", 0, 1e300,
-                            &run->stages[0].duration, d);
+        if (!run->stages[0].name)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+        /* an embedding program may step the engine itself; gr_run_execute refuses it */
+        run->no_plan = !t || !config_setting_get_member(t, "duration");
+        return gr_sc_number(sc, t, "duration", 0, 1e300, &run->stages[0].duration, d);
     }
     for (int k = 0; k < n; k++) {
         run->nstages = k + 1;
@@ -442,6 +449,41 @@ static int read_study(gr_run *run, gr_diag *d)
     return GR_OK;
 }
 
+/* checks = { initial = true; max_overlap = 0.1; }: the state before the first step is
+ * checked (src/engine/initial.c); initial = false is the opt-out for a scene meant so */
+static int read_checks(const gr_scenario *sc, bool *on, gr_initial_limits *lim, gr_diag *d)
+{
+    const config_setting_t *c = config_lookup(&sc->cfg, "checks");
+    *on = true;
+    lim->max_overlap = 0.1;
+    int rc = gr_sc_keys(sc, c, "initial,max_overlap", "checks", d);
+    if (!rc)
+        rc = gr_sc_bool(sc, c, "initial", on, d);
+    return rc ? rc : gr_sc_number(sc, c, "max_overlap", 0, 2.0, &lim->max_overlap, d);
+}
+
+/* the initial state's verdict, with where each particle named came from */
+static int check_initial(gr_run *run, gr_diag *d)
+{
+    bool on;
+    gr_initial_limits lim;
+    gr_initial_fault f;
+    int rc = read_checks(run->sc, &on, &lim, d);
+    if (rc || !on || !(rc = gr_sim_check_initial(run->sim, &lim, &f, d)))
+        return rc;
+    gr_diag_prefix(d, "%s: initial state", run->sc->path);
+    for (int k = 0; k < 2 && f.id[k] >= 0; k++) {
+        char where[4200];
+        size_t n = strlen(d->msg);
+        gr_sources_where(&run->src, f.id[k], where, sizeof where);
+        snprintf(d->msg + n, sizeof d->msg - n, "%s particle %d from %s", k ? "," : ";",
+                 f.id[k], where);
+    }
+    size_t n = strlen(d->msg);
+    snprintf(d->msg + n, sizeof d->msg - n, " (checks = { initial = false; } runs it anyway)");
+    return rc;
+}
+
 static void release_parts(scene_parts *sp)
 {
     gr_sim_def *def = &sp->def;
@@ -487,7 +529,8 @@ int gr_run_build(gr_run *run, gr_diag *d)
     }
     if ((rc = make_engine(run, &sp, d)))
         return rc;
-    rc = gr_generate_particles(run->sc, run->sim, mats, run->nmats, run->dim, d);
+    rc = gr_generate_particles(run->sc, run->sim, mats, run->nmats, run->dim,
+                               run->opt.progress ? run->log : NULL, &run->src, d);
     if (!rc)
         rc = read_neighbor(run->sc, &sp, d);
     if (!rc)
@@ -503,6 +546,8 @@ int gr_run_build(gr_run *run, gr_diag *d)
     if (!rc)
         rc = read_stages(run, d);
     if (!rc)
+        rc = gr_run_check_stage_walls(run, d);
+    if (!rc)
         rc = read_guards(run->sc, &sp.tune, d);
     if (!rc)
         rc = read_output(run, d);
@@ -514,5 +559,7 @@ int gr_run_build(gr_run *run, gr_diag *d)
     sp.tune.threads = run->opt.threads;
     sp.tune.wall_full_scan = run->opt.wall_full_scan != 0;
     rc = gr_sim_start(run->sim, &sp.tune, d);
+    if (!rc)
+        rc = check_initial(run, d);
     return rc ? rc : read_study(run, d);
 }

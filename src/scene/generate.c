@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define WHERE(s) gr_sc_where(gc->sc, (s), where, sizeof where)
 
@@ -18,9 +19,13 @@ typedef struct gen_ctx {
     gr_sim *sim;
     const gr_material *mats;
     int nmats, dim;
+    FILE *log;                 /* progress of a long placement; NULL: quiet */
+    gr_sources *src;
 } gen_ctx;
 
 typedef struct gen {
+    int group;                 /* the index in the particles list */
+    long line;                 /* a file's line, or a point's index; -1 none */
     int mat, layer;
     double rmin, rmax;
     double lo[3], hi[3];
@@ -28,9 +33,47 @@ typedef struct gen {
     double seed;
 } gen;
 
+/* a whole number (count, seed, layer, attempts) checked on its true value, kept in a double;
+ * *out unchanged when absent */
+static int whole(const gen_ctx *gc, const config_setting_t *g, const char *key, double lo,
+                 double hi, double *out, gr_diag *d)
+{
+    long long v = 0;
+    int rc = gr_sc_count(gc->sc, g, key, lo, hi, &v, d);
+    if (!rc && config_setting_get_member(g, key))
+        *out = (double)v;
+    return rc;
+}
+
 static int add(const gen_ctx *gc, const gen *g, const double *x, double r, gr_diag *d)
 {
+    gr_sources *s = gc->src;
+    if (s->n == s->cap) {
+        size_t cap = s->cap ? 2 * s->cap : 1024;
+        gr_psource *q = realloc(s->at, cap * sizeof *q);
+        if (!q)
+            return gr_diag_set(d, GR_ERR_NOMEM, "out of memory adding particles");
+        s->at = q;
+        s->cap = cap;
+    }
+    s->at[s->n++] = (gr_psource){g->group, (int32_t)g->line};
     return gr_sim_add_particle(gc->sim, x, r, g->mat, g->layer, g->v, g->w, d);
+}
+
+/* a radius and a centre a step can use (1e30 or 1e-300 m made NaN at the first step) */
+static const char *bad_particle(const double *x, double r, int dim, char *buf, size_t n)
+{
+    if (!(r >= GR_RADIUS_MIN && r <= GR_RADIUS_MAX)) {
+        snprintf(buf, n, "radius %g m is out of range [%g, %g] m", r, GR_RADIUS_MIN,
+                 GR_RADIUS_MAX);
+        return buf;
+    }
+    for (int a = 0; a < dim; a++)
+        if (!(fabs(x[a]) <= GR_COORD_MAX)) {
+            snprintf(buf, n, "coordinate %d is %g m, beyond %g m", a + 1, x[a], GR_COORD_MAX);
+            return buf;
+        }
+    return NULL;
 }
 
 static int read_radius(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
@@ -54,6 +97,9 @@ static int read_radius(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr
     if (!(ge->rmin > 0) || ge->rmax < ge->rmin)
         return gr_diag_set(d, GR_ERR_INVALID, "%s: radius must be > 0 with min <= max (got "
                            "%g, %g)", WHERE(r), ge->rmin, ge->rmax);
+    if (!(ge->rmin >= GR_RADIUS_MIN && ge->rmax <= GR_RADIUS_MAX))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: radius must be in [%g, %g] m (got %g, %g)",
+                           WHERE(r), GR_RADIUS_MIN, GR_RADIUS_MAX, ge->rmin, ge->rmax);
     return GR_OK;
 }
 
@@ -114,13 +160,60 @@ static int by_size_down(const void *a, const void *b)
     return (x < y) - (x > y);
 }
 
+/* The fraction of the region (area in 2D, volume in 3D) the grains would fill, from the
+ * mean r^2 or r^3 of the uniform radius distribution. A random sequential fill of equal
+ * grains jams at 0.547 (discs) and 0.38 (spheres), a spread of radii a little denser, and
+ * it slows down long before: beyond FILL_MAX it would only spin through count x attempts
+ * tries (a million grains in a small box ran silently for a long time; 0.57 in 2D took
+ * 30 s to fail). */
+#define FILL_MAX_2D 0.56
+#define FILL_MAX_3D 0.40
+static int check_fill(const gen_ctx *gc, const config_setting_t *g, const gen *ge, double count,
+                      gr_diag *d)
+{
+    char where[600];
+    double a = ge->rmin, b = ge->rmax, region = 1;
+    for (int k = 0; k < gc->dim; k++)
+        region *= ge->hi[k] - ge->lo[k];
+    double grain = gc->dim == 2 ? M_PI * (a * a + a * b + b * b) / 3
+                                : M_PI / 3 * (a + b) * (a * a + b * b);
+    double fill = count * grain / region, max = gc->dim == 2 ? FILL_MAX_2D : FILL_MAX_3D;
+    if (fill > max)
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: %.0f particles of radius %g to %g m would "
+                           "fill %.3g of the region's %s; a random fill jams below %.2f (enlarge "
+                           "the region, lower count, or use generator = \"lattice\")", WHERE(g),
+                           count, a, b, fill, gc->dim == 2 ? "area" : "volume", max);
+    return GR_OK;
+}
+
+/* a line every 5 s once a placement has taken 2 s, so a long one is seen to progress */
+static void placement_progress(const gen_ctx *gc, size_t placed, size_t want, size_t tries,
+                               double *t0, double *last)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    double now = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    if (*t0 == 0) {   /* the first line at 2 s, then every 5 s */
+        *t0 = now;
+        *last = now - 3;
+    }
+    if (!gc->log || now - *t0 < 2 || now - *last < 5)
+        return;
+    *last = now;
+    fprintf(gc->log, "granite: placing particles: %zu of %zu after %zu tries (%.0f s)\n",
+            placed, want, tries, now - *t0);
+    fflush(gc->log);
+}
+
 static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
 {
     char where[600];
     double count = 0, attempts = 10000;   /* positions tried per particle */
-    int rc = gr_sc_number(gc->sc, g, "count", 1, 1e8, &count, d);
+    int rc = whole(gc, g, "count", 1, 1e8, &count, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "attempts", 1, 1e6, &attempts, d);
+        rc = whole(gc, g, "attempts", 1, 1e6, &attempts, d);
+    if (!rc)
+        rc = check_fill(gc, g, ge, count, d);
     if (rc)
         return rc;
     int dim = gc->dim;
@@ -158,12 +251,15 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
     for (size_t k = 0; k < want; k++)
         radii[k] = ge->rmin + (ge->rmax - ge->rmin) * gsl_rng_uniform(rng);
     qsort(radii, want, sizeof *radii, by_size_down);
-    size_t placed = 0, per = (size_t)attempts;
+    size_t placed = 0, per = (size_t)attempts, tries = 0;
+    double t0 = 0, shown = 0;
     bool fitted = true;
     while (placed < want && fitted) {
         double r = radii[placed], x[3] = {0};
         fitted = false;
         for (size_t t = 0; t < per && !fitted; t++) {
+            if (!(tries++ & 0xffff))
+                placement_progress(gc, placed, want, tries, &t0, &shown);
             for (int a = 0; a < dim; a++)
                 x[a] = ge->lo[a] + r + (ge->hi[a] - ge->lo[a] - 2 * r) * gsl_rng_uniform(rng);
             fitted = !overlaps(gc, &pg, x, r);
@@ -195,7 +291,7 @@ static int gen_lattice(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr
     double spacing = 2 * ge->rmax, count = 1e300, jitter = 0;
     int rc = gr_sc_number(gc->sc, g, "spacing", 1e-300, 1e300, &spacing, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "count", 1, 1e9, &count, d);
+        rc = whole(gc, g, "count", 1, 1e9, &count, d);
     if (!rc)
         rc = gr_sc_number(gc->sc, g, "jitter", 0, 1, &jitter, d);
     if (rc)
@@ -252,9 +348,13 @@ static int gen_points(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
         for (int a = 0; ws && a < nw; a++)
             ok &= gr_setting_number(config_setting_get_elem(ws, (unsigned)(k * nw + a)),
                                      &one.w[dim == 2 ? 2 : a]);
+        char why[160];
         if (!ok || !(r > 0))
             return gr_diag_set(d, GR_ERR_INVALID, "%s: point %d: values must be numbers and "
                                "r > 0", WHERE(g), k);
+        if (bad_particle(x, r, dim, why, sizeof why))
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: point %d: %s", WHERE(g), k, why);
+        one.line = k;
         int rc = add(gc, &one, x, r, d);
         if (rc)
             return rc;
@@ -316,6 +416,9 @@ static int parse_csv_line(const gen_ctx *gc, char *s, const char *file, long lin
         snprintf(msg, sizeof msg, "radius must be > 0 (got %g)", val[dim]);
         return csv_error(d, file, line, msg);
     }
+    if (bad_particle(val, val[dim], dim, msg, sizeof msg))
+        return csv_error(d, file, line, msg);
+    one.line = line;
     return add(gc, &one, val, val[dim], d);
 }
 
@@ -337,8 +440,13 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
     if (!f)
         return gr_diag_set(d, GR_ERR_IO, "%s: cannot open particle file %s: %s", WHERE(g), path,
                            strerror(errno));
+    if (!(gc->src->file[ge->group] = strdup(path))) {
+        fclose(f);
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    }
     char buf[1024];
     long line = 0;
+    size_t before = gr_sim_count(gc->sim);
     int rc = GR_OK, header_ok = 1;
     while (!rc && fgets(buf, sizeof buf, f)) {
         line++;
@@ -357,7 +465,40 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
         rc = parse_csv_line(gc, s, path, line, ge, d);
     }
     fclose(f);
+    /* a file without a particle line is a mistake (a wrong or truncated file), not a scene */
+    if (!rc && gr_sim_count(gc->sim) == before)
+        rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particle file %s holds no particles (%ld "
+                         "lines: empty, a header, comments or blank lines only)", WHERE(g),
+                         path, line);
     return rc;
+}
+
+/* A region reaching beyond a wall would put grains outside it, which the initial check
+ * then finds one grain at a time: the corners of the box the centres are drawn from must
+ * all be inside every wall (its outside() test). */
+static int region_inside_walls(const gen_ctx *gc, const config_setting_t *g, const gen *ge,
+                               gr_diag *d)
+{
+    char where[600];
+    int dim = gc->dim;
+    for (int w = 0; w < gr_sim_wall_count(gc->sim); w++) {
+        const gr_slot *sl = gr_sim_wall_slot(gc->sim, w);
+        const gr_boundary_ops *ops = sl->desc->extension(sl->self, GR_EXT_BOUNDARY);
+        for (int c = 0; ops && ops->outside && c < 1 << dim; c++) {
+            double x[3] = {0};
+            for (int a = 0; a < dim; a++)
+                x[a] = c >> a & 1 ? ge->hi[a] - ge->rmin : ge->lo[a] + ge->rmin;
+            if (ops->outside(sl->self, x, ge->rmin) != 1)
+                continue;
+            char at[100];
+            snprintf(at, sizeof at, dim == 3 ? "(%g, %g, %g)" : "(%g, %g)", x[0], x[1], x[2]);
+            return gr_diag_set(d, GR_ERR_INVALID, "%s: the region reaches outside wall '%s' "
+                               "(a grain centred at %s would be behind it): min and max must "
+                               "lie inside the walls", WHERE(g), gr_sim_wall_name(gc->sim, w),
+                               at);
+        }
+    }
+    return GR_OK;
 }
 
 static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_diag *d)
@@ -370,14 +511,14 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (!rc && !config_setting_lookup_string(g, "generator", &kind))
         rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particles need generator = \"random\", "
                          "\"lattice\", \"points\" or \"file\"", WHERE(g));
-    gen ge = {.seed = 1 + index};
+    gen ge = {.seed = 1 + index, .group = index, .line = -1};
     double layer = 0;
     if (!rc)
         rc = gr_sc_material(gc->sc, g, gc->mats, gc->nmats, &ge.mat, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "seed", 0, 4294967295.0, &ge.seed, d);
+        rc = whole(gc, g, "seed", 0, 4294967295.0, &ge.seed, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "layer", 0, 1e6, &layer, d);
+        rc = whole(gc, g, "layer", 0, 1e6, &layer, d);
     ge.layer = (int)layer;
     if (!rc)
         rc = gr_sc_vector(gc->sc, g, "velocity", gc->dim, ge.v, d);
@@ -387,6 +528,8 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (rc)
         return rc;
     int region = !strcmp(kind, "random") || !strcmp(kind, "lattice");
+    if (region)   /* the run's identity names the seeds its fills used */
+        gc->src->seed[index] = ge.seed;
     if (region) {
         if (!config_setting_get_member(g, "min") || !config_setting_get_member(g, "max"))
             return gr_diag_set(d, GR_ERR_INVALID, "%s: %s particles need a region min and max",
@@ -399,6 +542,8 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
             if (ge.hi[a] - ge.lo[a] < 2 * ge.rmax)
                 return gr_diag_set(d, GR_ERR_INVALID, "%s: region is thinner than a particle "
                                    "along axis %d", WHERE(g), a);
+        if ((rc = region_inside_walls(gc, g, &ge, d)))
+            return rc;
     }
     if (!strcmp(kind, "random"))
         return gen_random(gc, g, &ge, d);
@@ -413,15 +558,50 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
 }
 
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, gr_diag *d)
+                          int nmats, int dim, FILE *log, gr_sources *src, gr_diag *d)
 {
-    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim};
+    gen_ctx gc = {.sc = sc, .sim = sim, .mats = mats, .nmats = nmats, .dim = dim, .log = log,
+                  .src = src};
     const config_setting_t *ps = config_lookup(&sc->cfg, "particles");
     int n = ps ? config_setting_length(ps) : 0;
+    src->scenario = sc->path;
+    src->file = calloc((size_t)n + 1, sizeof *src->file);
+    src->seed = malloc(((size_t)n + 1) * sizeof *src->seed);
+    if (!src->file || !src->seed)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    for (int k = 0; k < n; k++)
+        src->seed[k] = -1;
+    src->ngroups = n;
     for (int k = 0; k < n; k++) {
         int rc = gen_one(&gc, config_setting_get_elem(ps, (unsigned)k), k, d);
         if (rc)
             return rc;
     }
     return GR_OK;
+}
+
+void gr_sources_free(gr_sources *s)
+{
+    for (int k = 0; s->file && k < s->ngroups; k++)
+        free(s->file[k]);
+    free(s->file);
+    free(s->seed);
+    free(s->at);
+    memset(s, 0, sizeof *s);
+}
+
+const char *gr_sources_where(const gr_sources *s, int32_t id, char *buf, size_t n)
+{
+    if (id < 0 || (size_t)id >= s->n) {
+        snprintf(buf, n, "?");
+        return buf;
+    }
+    gr_psource p = s->at[id];
+    if (p.group >= 0 && p.group < s->ngroups && s->file[p.group])
+        snprintf(buf, n, "%s:%d", s->file[p.group], p.line);
+    else if (p.line >= 0)
+        snprintf(buf, n, "%s particles.[%d] point %d", s->scenario, p.group, p.line);
+    else
+        snprintf(buf, n, "%s particles.[%d]", s->scenario, p.group);
+    return buf;
 }

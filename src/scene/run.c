@@ -2,6 +2,7 @@
  * `granite check`, and the accessors an observer reads it through. */
 #include "scene/scene.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -21,11 +22,23 @@ int gr_run_create(gr_scenario *sc, const gr_registry *reg, const gr_run_options 
     int rc = run->opt.out_dir ? gr_frames_init(&run->frames, run->opt.out_dir, d) : GR_OK;
     if (!rc)
         rc = gr_run_build(run, d);
+    if (!rc)
+        rc = gr_run_identity_make(run, d);
     if (rc) {
         gr_run_destroy(run);
         return rc;
     }
     *out = run;
+    return GR_OK;
+}
+
+int gr_run_validate(const gr_run *run, gr_diag *d)
+{
+    if (run->no_plan) {
+        const config_setting_t *ss = config_lookup(&run->sc->cfg, "stages");
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: nothing to run: give time.duration (s) or a "
+                           "stages list%s", run->sc->path, ss ? " (stages is empty)" : "");
+    }
     return GR_OK;
 }
 
@@ -43,6 +56,10 @@ void gr_run_destroy(gr_run *run)
         free(run->stages[k].name);
     free(run->stages);
     free(run->wall_group);
+    gr_sources_free(&run->src);
+    free(run->identity);
+    free(run->flat);
+    free(run->accepted);
     free(run);
 }
 
@@ -112,9 +129,12 @@ void gr_run_describe(const gr_run *run, FILE *f)
     for (int k = 0; k < run->nmats; k++)
         fprintf(f, "  %-12s density %g kg/m^3, E %g Pa, nu %g\n", run->mats[k].name,
                 run->mats[k].density, run->mats[k].young, run->mats[k].poisson);
-    fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
-            run->dt / run->rayleigh, run->rayleigh,
-            run->integrator ? "symplectic Euler" : "velocity Verlet");
+    const char *integ = run->integrator ? "symplectic Euler" : "velocity Verlet";
+    if (isfinite(run->rayleigh))
+        fprintf(f, "time step  %g s (%.3f of the Rayleigh time %g s), %s\n", run->dt,
+                run->dt / run->rayleigh, run->rayleigh, integ);
+    else
+        fprintf(f, "time step  %g s (no particles: no Rayleigh time), %s\n", run->dt, integ);
     fprintf(f, "contact chain (particle-particle):\n");
     gr_chain_describe(gr_sim_chain(sim), f, "  ");
     for (int k = 0; k < run->nwalls; k++) {

@@ -17,6 +17,18 @@ struct gr_scenario {
     char *path;
 };
 
+/* ---- the scenario's text (text.c) ---------------------------------------------------- */
+/* the whole file; a folder, a special file or binary data refused in words */
+int gr_sc_text_read(const char *path, char **text, gr_diag *d);
+/* every @include names a regular file (libconfig exits the process on a folder) */
+int gr_sc_text_includes(const char *path, const char *text, gr_diag *d);
+/* the text with an L after each integer beyond 32 bits, which libconfig would cut to its
+ * low 32 bits; beyond 64 bits an error */
+int gr_sc_text_widen(const char *path, const char *text, char **out, gr_diag *d);
+/* "LINE:COL: syntax error at TOKEN (expected ...)" into buf when the grammar stops at
+ * libconfig's line; false when it does not (buf untouched) */
+bool gr_sc_syntax_where(const char *text, int line, char *buf, size_t n);
+
 /* ---- accessors on the scenario: every value checked, its file and line in messages ---- */
 const char *gr_sc_where(const gr_scenario *sc, const config_setting_t *s, char *buf, size_t n);
 /* refuse keys a group does not know (known: comma-separated), listing those it does */
@@ -39,8 +51,35 @@ int gr_sc_material(const gr_scenario *sc, const config_setting_t *g, const gr_ma
                    int nmats, int *out, gr_diag *d);
 
 /* ---- particle generators (generate.c) ------------------------------------------------- */
+
+/* radii a step can use: the mass r^3 rho stays a normal double, the neighbour grid sane */
+#define GR_RADIUS_MIN 1e-9
+#define GR_RADIUS_MAX 1e6
+#define GR_COORD_MAX 1e12
+
+/* where each particle came from, by id (the order they were made in): its group in the
+ * particles list and, from a particle file, its line (from points, its index) */
+typedef struct gr_psource {
+    int32_t group;
+    int32_t line;
+} gr_psource;
+
+typedef struct gr_sources {
+    gr_psource *at;
+    size_t n, cap;
+    char **file;               /* per group: the particle file's path, or NULL */
+    double *seed;              /* per group: the seed a random or lattice fill used; -1 */
+    int ngroups;
+    const char *scenario;
+} gr_sources;
+void gr_sources_free(gr_sources *s);
+/* "grains.csv:14", "particles.[0] point 3", "particles.[1] (random)" into buf */
+const char *gr_sources_where(const gr_sources *s, int32_t id, char *buf, size_t n);
+
+/* log: where a long placement reports its progress (NULL: quiet); src receives each
+ * particle's origin */
 int gr_generate_particles(const gr_scenario *sc, gr_sim *sim, const gr_material *mats,
-                          int nmats, int dim, gr_diag *d);
+                          int nmats, int dim, FILE *log, gr_sources *src, gr_diag *d);
 
 /* ---- the run -------------------------------------------------------------------------- */
 typedef struct gr_stage {
@@ -77,6 +116,7 @@ struct gr_run {
     int nstages, stage;
     double stage_t0;
     bool any_stage_walls;      /* some stage overrides wall parameters */
+    bool no_plan;              /* neither time.duration nor stages: nothing to execute */
     /* output: read when the run is made, written as it goes */
     double out_every, next_out, last_out;
     bool wrote_out;            /* an output instant was written, at last_out */
@@ -96,15 +136,32 @@ struct gr_run {
     double loop_wall, loop_cpu, loop_psteps;   /* gr_run_loop_time */
     gr_obs obs[GR_MAX_OBSERVERS];
     int nobs;
+    gr_sources src;            /* where each particle came from, for messages */
+    /* identity.c: who this run is, what it is made of, and what a resume accepted */
+    uint64_t run_id;
+    char *identity;            /* "key value" lines (gr_run_identity) */
+    char *flat;                /* the scenario as "key = value" lines */
+    char *accepted;            /* the changes a resume accepted, or NULL */
+    const char *resume_path;   /* the checkpoint being resumed, for messages */
 };
 
 /* build.c: the whole scenario read and checked, the engine built */
 int gr_run_build(gr_run *run, gr_diag *d);
 /* stages.c: a stage's wall overrides on top of the walls' own values */
 int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d);
+/* every stage's overrides checked (names, values, the plugin's create) without applying them */
+int gr_run_check_stage_walls(gr_run *run, gr_diag *d);
 /* cache.c: the settled-packing cache of stages marked cache = true */
 int gr_run_cache_load(gr_run *run, gr_diag *d);
 int gr_run_cache_save(gr_run *run, int stage, gr_diag *d);
+/* cache.c: the canonical walk of a setting (names, types, values) into an FNV-1a hash */
+void gr_sc_hash_setting(uint64_t *h, const config_setting_t *s);
+/* identity.c: the run's identity (after the build); its checkpoint record (malloc'd); the
+ * gr_ckpt_accept of a resume (ctx: the run); the observers' state back from a record */
+int gr_run_identity_make(gr_run *run, gr_diag *d);
+int gr_run_record_make(gr_run *run, unsigned char **out, size_t *n, gr_diag *d);
+int gr_run_record_accept(void *ctx, const unsigned char *rec, size_t n, gr_diag *d);
+int gr_run_record_restore(gr_run *run, const unsigned char *rec, size_t n, gr_diag *d);
 /* the run's clocks for a checkpoint, with the stage it resumes in */
 void gr_run_clocks(const gr_run *run, int stage, gr_ckpt_run *c);
 

@@ -16,7 +16,8 @@
 
 /* A stage may change a wall's parameters (belts still while packing): the wall's values are
  * parsed again with the stage's given values on top, and the plugin is created anew. */
-static int override_wall(gr_run *run, int q, const config_setting_t *over, gr_diag *d)
+static int wall_instance(gr_run *run, int q, const config_setting_t *over, void **self,
+                         gr_value **vals, int *nvals, gr_diag *d)
 {
     char who[300], where[600];
     const gr_plugin *pl = gr_sim_wall_plugin(run->sim, q);
@@ -43,21 +44,26 @@ static int override_wall(gr_run *run, int q, const config_setting_t *over, gr_di
     gr_params p = {.spec = pl->params, .v = base, .n = nb, .dim = run->dim,
                    .normal_exponent = 1.5,
                    .where = WHERE(over ? over : run->wall_group[q])};
-    void *self = NULL;
-    rc = pl->create(&p, &self, d);
+    *self = NULL;
+    rc = pl->create(&p, self, d);
     if (rc) {
         gr_values_free(base, nb);
         return rc;
     }
-    gr_sim_wall_rebind(run->sim, q, self, base, nb);
+    *vals = base;
+    *nvals = nb;
     return GR_OK;
 }
 
-int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d)
+/* names first, so a typo is an error, not a no-op */
+static int stage_wall_names(const gr_run *run, const config_setting_t *over, gr_diag *d)
 {
     char where[600];
     int n = over ? config_setting_length(over) : 0;
-    for (int k = 0; k < n; k++) {   /* names first, so a typo is an error, not a no-op */
+    if (over && !config_setting_is_group(over))
+        return gr_diag_set(d, GR_ERR_INVALID, "%s: a stage's walls must be a group of walls by "
+                           "name (walls = { AB = { speed = 0.0; }; })", WHERE(over));
+    for (int k = 0; k < n; k++) {
         const config_setting_t *o = config_setting_get_elem(over, (unsigned)k);
         const char *name = config_setting_name(o);
         int found = 0;
@@ -67,11 +73,48 @@ int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag 
             return gr_diag_set(d, GR_ERR_INVALID, "%s: stage names unknown wall '%s'", WHERE(o),
                                name ? name : "?");
     }
+    return GR_OK;
+}
+
+int gr_run_apply_stage_walls(gr_run *run, const config_setting_t *over, gr_diag *d)
+{
+    int rc = stage_wall_names(run, over, d);
     /* each stage starts from the walls' own values: overrides do not leak into the next */
-    for (int q = 0; q < run->nwalls; q++) {
+    for (int q = 0; !rc && q < run->nwalls; q++) {
         const char *name = gr_sim_wall_name(run->sim, q);
-        int rc = override_wall(run, q, over ? config_setting_get_member(over, name) : NULL, d);
-        if (rc)
+        void *self;
+        gr_value *v;
+        int nv;
+        rc = wall_instance(run, q, over ? config_setting_get_member(over, name) : NULL, &self,
+                           &v, &nv, d);
+        if (!rc)
+            gr_sim_wall_rebind(run->sim, q, self, v, nv);
+    }
+    return rc;
+}
+
+/* every stage's overrides parsed and their plugins made (then dropped) when the run is
+ * created: a typo in the last stage's walls used to surface at that stage's start, after
+ * run.args, walls.csv and the checkpoint of an earlier run had been overwritten */
+int gr_run_check_stage_walls(gr_run *run, gr_diag *d)
+{
+    for (int k = 0; k < run->nstages; k++) {
+        const config_setting_t *over = run->stages[k].walls;
+        int rc = over ? stage_wall_names(run, over, d) : GR_OK;
+        for (int q = 0; !rc && over && q < run->nwalls; q++) {
+            const config_setting_t *o = config_setting_get_member(over,
+                                                                  gr_sim_wall_name(run->sim, q));
+            void *self;
+            gr_value *v;
+            int nv;
+            if (!o || (rc = wall_instance(run, q, o, &self, &v, &nv, d)))
+                continue;
+            const gr_plugin *pl = gr_sim_wall_plugin(run->sim, q);
+            if (pl->destroy)
+                pl->destroy(self);
+            gr_values_free(v, nv);
+        }
+        if (rc)   /* the message names the override's file and line */
             return rc;
     }
     return GR_OK;
@@ -97,7 +140,9 @@ static int write_output(gr_run *run, gr_diag *d)
     run->last_out = t;
     if (!run->opt.out_dir)
         return GR_OK;
-    int rc = run->csv ? gr_walls_csv_write(run->csv, run->sim, stage_label(run), d) : GR_OK;
+    int rc = gr_sim_check_output(run->sim, d);   /* the guards, before a byte is written */
+    if (!rc && run->csv)
+        rc = gr_walls_csv_write(run->csv, run->sim, stage_label(run), d);
     if (!rc && run->vtk)
         rc = gr_frames_write(&run->frames, run->sim, d);
     return rc;
@@ -185,18 +230,25 @@ void gr_run_clocks(const gr_run *run, int stage, gr_ckpt_run *c)
                        .frame_time = run->frames.time};
 }
 
-/* DIR/checkpoint.ckpt, after the particle guards: a bad state never replaces a good one */
+/* DIR/checkpoint.ckpt, after the guards: a bad state never replaces a good one */
 static int write_checkpoint(gr_run *run, gr_diag *d)
 {
     if (!run->opt.out_dir)
         return GR_OK;
-    int rc = gr_sim_check_state(run->sim, d);
+    int rc = gr_sim_check_output(run->sim, d);
     char path[4096];
     snprintf(path, sizeof path, "%s/checkpoint.ckpt", run->opt.out_dir);
     gr_ckpt_run c;
     gr_run_clocks(run, run->stage, &c);
+    unsigned char *rec = NULL;
+    size_t nrec = 0;
+    if (!rc)   /* the run's identity, scenario and observers travel with the state */
+        rc = gr_run_record_make(run, &rec, &nrec, d);
+    c.record = rec;
+    c.record_n = nrec;
     if (!rc)
         rc = gr_checkpoint_write(run->sim, &c, path, d);
+    free(rec);
     if (!rc)
         run->last_ckpt = gr_sim_time(run->sim);
     return rc;
@@ -248,9 +300,18 @@ static void name_last_checkpoint(const gr_run *run, gr_diag *d)
 int gr_run_resume(gr_run *run, const char *path, gr_diag *d)
 {
     gr_ckpt_run c;
-    int rc = gr_checkpoint_read(run->sim, path, run->nstages, &c, NULL, d);
-    if (rc)
+    run->resume_path = path;
+    int rc = gr_checkpoint_read(run->sim, path, run->nstages, gr_run_record_accept, run, &c,
+                                NULL, d);
+    if (!rc)
+        rc = gr_run_record_restore(run, c.record, (size_t)c.record_n, d);
+    free(c.record);
+    c.record = NULL;
+    run->resume_path = NULL;
+    if (rc) {
+        gr_ckpt_run_free(&c);
         return rc;
+    }
     run->resumed = true;
     run->stage = c.stage;
     run->stage_t0 = c.stage_t0;
@@ -419,6 +480,22 @@ static double clock_s(clockid_t id)
 
 static double now(void) { return clock_s(CLOCK_MONOTONIC); }
 
+/* "HH:MM:SS", "12d 03:04:05", or "> 10000 days" (a stiff scene's estimate of years once
+ * overflowed the int hours and printed negative times) */
+static const char *eta_text(double eta, char *buf, size_t n)
+{
+    if (!(eta < 1e4 * 86400.0)) {
+        snprintf(buf, n, "> 10000 days");
+        return buf;
+    }
+    long s = (long)(eta > 0 ? eta : 0), days = s / 86400;
+    if (days)
+        snprintf(buf, n, "%ldd %02ld:%02ld:%02ld", days, s / 3600 % 24, s / 60 % 60, s % 60);
+    else
+        snprintf(buf, n, "%02ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+    return buf;
+}
+
 static void progress(gr_run *run, double *last, long *last_step, bool final)
 {
     double t = now();
@@ -429,12 +506,12 @@ static void progress(gr_run *run, double *last, long *last_step, bool final)
     long step = gr_sim_steps(sim);
     double rate = (double)(step - *last_step) / fmax(t - *last, 1e-9);
     double left = (st->duration - (gr_sim_time(sim) - run->stage_t0)) / gr_sim_dt(sim);
-    double eta = rate > 0 ? left / rate : 0;
+    char eta[40];
     fprintf(run->log, "%sstage %s  t = %.4f s  step %ld  %.3g steps/s  %.3g particle-steps/s"
-            "  %zu contacts  ETA %02d:%02d:%02d%s", run->opt.progress == 2 ? "\r" : "",
+            "  %zu contacts  ETA %s%s", run->opt.progress == 2 ? "\r" : "",
             st->name, gr_sim_time(sim), step, rate, rate * (double)gr_sim_count(sim),
-            gr_sim_contact_count(sim), (int)(eta / 3600), (int)fmod(eta / 60, 60),
-            (int)fmod(eta, 60), run->opt.progress == 2 && !final ? "   " : "\n");
+            gr_sim_contact_count(sim), eta_text(rate > 0 ? left / rate : 0, eta, sizeof eta),
+            run->opt.progress == 2 && !final ? "   " : "\n");
     fflush(run->log);
     *last = t;
     *last_step = step;
@@ -496,7 +573,8 @@ static int execute_stages(gr_run *run, int until, gr_diag *d)
         run->last_ckpt = run->resumed ? run->last_ckpt : -1;
         /* the first stage's start evaluates the forces an output reads */
         gr_sim_record_pair_forces(run->sim, writes_contacts(run));
-        if (gr_sim_steps(run->sim) == 0 && !run->resumed && !run->adopted)
+        rc = gr_run_validate(run, d);
+        if (!rc && gr_sim_steps(run->sim) == 0 && !run->resumed && !run->adopted)
             rc = gr_run_cache_load(run, d);
         if (!rc)
             rc = open_outputs(run, d);

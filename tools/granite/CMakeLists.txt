@@ -5,7 +5,7 @@ add_custom_command(OUTPUT ${GR_DEFAULT_C}
   COMMAND ${CMAKE_COMMAND} -DIN=${GR_DEFAULT_CFG} -DOUT=${GR_DEFAULT_C} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
   DEPENDS ${GR_DEFAULT_CFG} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake)
 add_executable(granite_cli main.c commands.c ab.c ab_catalog.c ab_jobs.c ab_plot.c ab_run.c
-  ab_table.c plugin_check.c ${GR_DEFAULT_C})
+  ab_table.c outdir.c plugin_check.c ${GR_DEFAULT_C})
 target_include_directories(granite_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CAIRO_INCLUDE})
 set_target_properties(granite_cli PROPERTIES OUTPUT_NAME granite
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
