@@ -66,7 +66,14 @@ gr_require_lib(LTDL ltdl.h ltdl libltdl-dev)
 gr_require_lib(GSL gsl/gsl_errno.h gsl libgsl-dev)
 gr_require_lib(GSLCBLAS gsl/gsl_cblas.h gslcblas libgsl-dev)
 gr_require_lib(CONFIG libconfig.h config libconfig-dev)
-gr_require_lib(CAIRO cairo/cairo.h cairo libcairo2-dev)
+# the figures (the study's, granite ab's, the accuracy bench's): PLplot through pkg-config,
+# its PNGs by the cairo driver (plplot-driver-cairo, checked when a figure is written)
+gr_require_lib(CAIRO cairo/cairo.h cairo libcairo2-dev)  # TEMP
+pkg_check_modules(PLPLOT plplot)
+if(NOT PLPLOT_FOUND)
+  message(FATAL_ERROR "granite needs PLplot: install the Debian packages 'libplplot-dev' and "
+                      "'plplot-driver-cairo' (apt-get install libplplot-dev plplot-driver-cairo)")
+endif()
 gr_require_lib(ZLIB zlib.h z zlib1g-dev)
 find_library(MATH_LIB m)
 

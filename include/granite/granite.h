@@ -86,6 +86,12 @@ GR_API const char *gr_scenario_path(const gr_scenario *sc);
  * a seed has 1 + its index), modulo 2^32. The seed is a scenario value, so the packing
  * cache keeps replicates apart. k = 0 leaves the scenario as it is. */
 GR_API int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d);
+/* A value of the scenario (its --set overrides applied) by libconfig path, "walls.[0].speed":
+ * gr_scenario_numbers stores up to n numbers (a number, or a list or array of numbers) in
+ * out and returns how many the value holds, 0 when it is absent or not numeric;
+ * gr_scenario_string returns a string value, NULL when absent or not a string. */
+GR_API int gr_scenario_numbers(const gr_scenario *sc, const char *path, double *out, int n);
+GR_API const char *gr_scenario_string(const gr_scenario *sc, const char *path);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */

@@ -10,12 +10,32 @@
 /* the study a scenario names with study = { name = "belt_vortex"; ... } */
 extern const gr_study gr_belt_vortex_study;
 
-/* figures.c: the paper's pictures, drawn with cairo */
-int bv_fig_layers(gr_sim *sim, const double box[4], const char *caption, const char *path,
-                  int w, int h, gr_diag *d);
-/* tracks: ntrack polylines of nsamp points, xy[(t * nsamp + s) * 2 + {0,1}] */
-int bv_fig_tracks(const double *xy, int ntrack, int nsamp, const double box[4],
+/* figures.c: the paper's pictures, drawn with PLplot (PNG through its cairo driver).
+ * A belt drawn as an arrow beside the wall it drives: the wall's name, its normal into the
+ * material (axis-aligned walls are drawn at the matching edge of the box), the direction its
+ * surface runs and its speed (m/s) in the recorded stage. */
+typedef struct bv_belt {
+    char name[32];
+    double normal[2], dir[2], speed;
+} bv_belt;
+/* what the pictures of the box show besides the particles: the belts, and the corner
+ * labels A-D of SPEC.md when the walls AB, BC and CD are there */
+typedef struct bv_scene_marks {
+    bv_belt belts[4];
+    int nbelts, corners;
+} bv_scene_marks;
+/* the colour of a layer (0 the bottom, as gr_sim_layers counts): ten distinct colours,
+ * repeating above ten layers */
+void bv_layer_colour(int layer, double rgb[3]);
+int bv_fig_layers(gr_sim *sim, const double box[4], const bv_scene_marks *marks,
                   const char *caption, const char *path, int w, int h, gr_diag *d);
+/* tracks: ntrack polylines of nsamp points, xy[(t * nsamp + s) * 2 + {0,1}], ids[t] their
+ * particles' ids */
+int bv_fig_tracks(const double *xy, const int32_t *ids, int ntrack, int nsamp,
+                  const double box[4], const bv_scene_marks *marks, const char *caption,
+                  const char *path, int w, int h, gr_diag *d);
+/* t: run times (s) of n samples; sn, tau: ns walls' stresses (N/m); weight: the dashed
+ * level in the normal-stress panel (N/m), 0 for none */
 int bv_fig_stresses(const double *t, int n, const double *const *sn, const double *const *tau,
                     const char *const *names, int ns, double weight, const char *path, int w,
                     int h, gr_diag *d);

@@ -1,198 +1,311 @@
-/* Pictures a person looks at, drawn with cairo: coloured-layer snapshots (paper Fig. 3),
- * particle trajectories with a start dot and an end arrow (Fig. 4), and wall stresses over
- * time with the weight as a dashed line (Fig. 5). All in 2D scene coordinates (x, y up). */
+/* Pictures a person looks at, drawn with PLplot (PNG through its cairo driver): coloured-layer
+ * snapshots (paper Fig. 3), particle trajectories with a start dot and an end arrow (Fig. 4),
+ * and wall stresses over run time with the weight as a dashed line (Fig. 5). The box
+ * pictures are in 2D scene coordinates (x, y up, metres, one scale for both axes) with the
+ * corner labels A-D and the belts as arrows beside their walls. */
 #include "belt_vortex.h"
 
-#include <cairo/cairo.h>
 #include <math.h>
+#include <plplot.h>
+#include <stdio.h>
 #include <string.h>
 
-#define MARGIN 50.0
+/* cmap0 slots: 0 background, 1 black, 2 grey, 3 light grey, 4.. the colours below */
+enum { C_BG, C_BLACK, C_GREY, C_LIGHT, C_FIRST };
 
-typedef struct frame_map {
-    double x0, y0, x1, y1;   /* scene box */
-    double sx, ox, oy;       /* scale and offset: px = ox + sx x, py = oy - sx y */
-} frame_map;
+/* ten colours far apart (Tableau 10 with black for its grey), bottom layer first */
+static const unsigned char layer_rgb[10][3] = {
+    {31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
+    {140, 86, 75},  {227, 119, 194}, {40, 40, 40},  {188, 189, 34}, {23, 190, 207}};
 
-static frame_map fit(double x0, double y0, double x1, double y1, int w, int h, double top)
+void bv_layer_colour(int layer, double rgb[3])
 {
-    frame_map m = {x0, y0, x1, y1, 0, 0, 0};
-    double sx = (w - 2 * MARGIN) / (x1 - x0), sy = (h - MARGIN - top) / (y1 - y0);
-    m.sx = fmin(sx, sy);
-    m.ox = 0.5 * w - m.sx * 0.5 * (x0 + x1);
-    m.oy = h - 0.5 * MARGIN;
-    m.oy = top + 0.5 * (h - MARGIN - top) + m.sx * 0.5 * (y0 + y1) + 0.25 * MARGIN;
-    return m;
+    const unsigned char *c = layer_rgb[(layer % 10 + 10) % 10];
+    for (int k = 0; k < 3; k++)
+        rgb[k] = c[k] / 255.0;
 }
 
-static double px(const frame_map *m, double x) { return m->ox + m->sx * x; }
-static double py(const frame_map *m, double y) { return m->oy - m->sx * y; }
+typedef struct fig {
+    PLINT strm;
+} fig;
 
-static const double palette[8][3] = {
-    {0.85, 0.33, 0.10}, {0.93, 0.87, 0.60}, {0.00, 0.45, 0.70}, {0.95, 0.90, 0.75},
-    {0.20, 0.60, 0.30}, {0.93, 0.87, 0.60}, {0.55, 0.25, 0.60}, {0.95, 0.90, 0.75}};
-
-static void title(cairo_t *cr, double x, double y, const char *text, double size)
+static int fig_open(fig *g, const char *path, int w, int h, gr_diag *d)
 {
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    cairo_set_font_size(cr, size);
-    cairo_move_to(cr, x, y);
-    cairo_show_text(cr, text);
-}
-
-static void box_outline(cairo_t *cr, const frame_map *m)
-{
-    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-    cairo_set_line_width(cr, 2.0);
-    cairo_move_to(cr, px(m, m->x0), py(m, m->y1));
-    cairo_line_to(cr, px(m, m->x0), py(m, m->y0));
-    cairo_line_to(cr, px(m, m->x1), py(m, m->y0));
-    cairo_line_to(cr, px(m, m->x1), py(m, m->y1));
-    cairo_stroke(cr);
-}
-
-static int finish(cairo_surface_t *s, cairo_t *cr, const char *path, gr_diag *d)
-{
-    cairo_destroy(cr);
-    cairo_status_t st = cairo_surface_write_to_png(s, path);
-    cairo_surface_destroy(s);
-    if (st != CAIRO_STATUS_SUCCESS)
-        return gr_diag_set(d, GR_ERR_IO, "cannot write %s: %s", path,
-                           cairo_status_to_string(st));
+    /* PLplot exits the process on a file it cannot open: try it first */
+    FILE *f = fopen(path, "wb");
+    if (!f || fclose(f))
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s", path);
+    plmkstrm(&g->strm);
+    plsdev("pngcairo");
+    plsfnam(path);
+    plspage(0, 0, w, h, 0, 0);
+    plscmap0n(C_FIRST + 16);
+    plscol0(C_BG, 255, 255, 255);
+    plscol0(C_BLACK, 0, 0, 0);
+    plscol0(C_GREY, 110, 110, 110);
+    plscol0(C_LIGHT, 200, 200, 200);
+    plinit();
+    pladv(0);
+    /* letters of about 12 px at 900 x 520, growing slowly with the picture */
+    plschr(0, 0.95 * sqrt(fmin(w / 900.0, h / 520.0)) + 0.05);
+    plcol0(C_BLACK);
     return GR_OK;
 }
 
-static cairo_t *canvas(int w, int h, cairo_surface_t **s)
+static int fig_close(fig *g, const char *path, gr_diag *d)
 {
-    *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
-    cairo_t *cr = cairo_create(*s);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    return cr;
+    (void)g;
+    plend1();
+    /* PLplot reports no write errors: a picture is there and starts as a PNG, or it failed */
+    unsigned char head[8] = {0};
+    FILE *f = fopen(path, "rb");
+    size_t got = f ? fread(head, 1, sizeof head, f) : 0;
+    if (f)
+        fclose(f);
+    if (got != sizeof head || memcmp(head + 1, "PNG", 3))
+        return gr_diag_set(d, GR_ERR_IO, "cannot write %s (PLplot's cairo driver, Debian "
+                           "package plplot-driver-cairo, wrote no PNG)", path);
+    return GR_OK;
 }
 
-int bv_fig_layers(gr_sim *sim, const double box[4], const char *caption, const char *path,
-                  int w, int h, gr_diag *d)
+static void set_colour(int slot, const double rgb[3])
 {
-    cairo_surface_t *s;
-    cairo_t *cr = canvas(w, h, &s);
-    frame_map m = fit(box[0], box[1], box[2], box[3], w, h, 30);
+    plscol0(slot, (PLINT)lround(255 * rgb[0]), (PLINT)lround(255 * rgb[1]),
+            (PLINT)lround(255 * rgb[2]));
+    plcol0(slot);
+}
+
+/* a filled arrow head at (x, y) pointing along (dx, dy), len in world units (equal scales) */
+static void arrow_head(double x, double y, double dx, double dy, double len)
+{
+    double l = hypot(dx, dy);
+    if (!(l > 0))
+        return;
+    dx /= l, dy /= l;
+    PLFLT ax[3] = {x, x - len * dx + 0.45 * len * dy, x - len * dx - 0.45 * len * dy};
+    PLFLT ay[3] = {y, y - len * dy - 0.45 * len * dx, y - len * dy + 0.45 * len * dx};
+    plfill(3, ax, ay);
+}
+
+static void line2(double x0, double y0, double x1, double y1)
+{
+    PLFLT x[2] = {x0, x1}, y[2] = {y0, y1};
+    plline(2, x, y);
+}
+
+/* The box frame: a viewport of the scene's aspect with axes in metres, room outside the box
+ * for the belts' arrows; returns the size of one world unit in mm (for arrow heads). */
+static void box_frame(const double box[4], double right, const char *caption, double *gap)
+{
+    double W = box[2] - box[0], H = box[3] - box[1];
+    *gap = 0.075 * fmax(W, H);
+    double x0 = box[0] - *gap, x1 = box[2] + *gap, y0 = box[1] - *gap, y1 = box[3];
+    plvpas(0.09, right, 0.12, 0.90, (y1 - y0) / (x1 - x0));
+    plwind(x0, x1, y0, y1);
+    plcol0(C_BLACK);
+    plwidth(1);
+    plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+    pllab("x, m", "y, m", "");
+    /* the caption above, centred on the page */
+    PLFLT vx0, vx1, vy0, vy1;
+    plgvpd(&vx0, &vx1, &vy0, &vy1);
+    plmtex("t", 1.2, (0.5 - vx0) / (vx1 - vx0), 0.5, caption);
+}
+
+/* the walls of the box, the corners A-D and the belts' arrows, outside the box */
+static void box_marks(const double box[4], const bv_scene_marks *mk, double gap)
+{
+    double x0 = box[0], y0 = box[1], x1 = box[2], y1 = box[3];
+    plcol0(C_BLACK);
+    plwidth(2.5);
+    line2(x0, y1, x0, y0);
+    line2(x0, y0, x1, y0);
+    line2(x1, y0, x1, y1);
+    plwidth(1);
+    if (mk && mk->corners) {
+        double e = 0.3 * gap;
+        plptex(x0 - e, y1 - e, 1, 0, 1.0, "A");
+        plptex(x0 - e, y0 - e, 1, 0, 1.0, "B");
+        plptex(x1 + e, y0 - e, 1, 0, 0.0, "C");
+        plptex(x1 + e, y1 - e, 1, 0, 0.0, "D");
+    }
+    for (int k = 0; mk && k < mk->nbelts; k++) {
+        const bv_belt *b = &mk->belts[k];
+        double dx = b->dir[0] * (b->speed < 0 ? -1 : 1), dy = b->dir[1] * (b->speed < 0 ? -1 : 1);
+        double cx, cy, half, lx, ly;   /* the arrow's centre, outside the wall, its label's */
+        int vertical = fabs(b->normal[0]) > 0.99 && fabs(b->normal[1]) < 0.01;
+        if (vertical) {
+            cx = lx = b->normal[0] > 0 ? x0 - 0.5 * gap : x1 + 0.5 * gap;
+            cy = y0 + 0.3 * (y1 - y0);
+            ly = y0 + 0.70 * (y1 - y0);
+            half = 0.18 * (y1 - y0);
+        } else if (fabs(b->normal[1]) > 0.99 && b->normal[1] > 0 && fabs(b->normal[0]) < 0.01) {
+            cx = x0 + 0.65 * (x1 - x0);
+            lx = x0 + 0.27 * (x1 - x0);
+            cy = ly = y0 - 0.5 * gap;
+            half = 0.18 * (x1 - x0);
+        } else {
+            continue;   /* not an edge of the box */
+        }
+        char label[64];
+        if (b->speed == 0)   /* a belt at rest: its name only */
+            snprintf(label, sizeof label, "belt %s at rest", b->name);
+        else
+            snprintf(label, sizeof label, "belt %s, %.3g m/s", b->name, fabs(b->speed));
+        plcol0(C_BLACK);
+        /* the label reads along the wall, beside the arrow */
+        plptex(lx, ly, vertical ? 0 : 1, vertical ? 1 : 0, 0.5, label);
+        if (b->speed == 0)
+            continue;
+        plwidth(2);
+        line2(cx - half * dx, cy - half * dy, cx + half * dx, cy + half * dy);
+        plwidth(1);
+        arrow_head(cx + half * dx, cy + half * dy, dx, dy, 0.35 * gap);
+    }
+}
+
+int bv_fig_layers(gr_sim *sim, const double box[4], const bv_scene_marks *marks,
+                  const char *caption, const char *path, int w, int h, gr_diag *d)
+{
+    fig g;
+    int rc = fig_open(&g, path, w, h, d);
+    if (rc)
+        return rc;
+    double gap;
+    box_frame(box, 0.78, caption, &gap);
     const double *x = gr_sim_field(sim, GR_FIELD_POSITION, 0);
     const double *y = gr_sim_field(sim, GR_FIELD_POSITION, 1);
     const double *r = gr_sim_field(sim, GR_FIELD_RADIUS, 0);
     const int32_t *layer = gr_sim_layers(sim);
-    for (size_t i = 0; i < gr_sim_count(sim); i++) {
-        const double *c = palette[(layer[i] % 8 + 8) % 8];
-        cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-        cairo_arc(cr, px(&m, x[i]), py(&m, y[i]), fmax(m.sx * r[i], 0.6), 0, 2 * M_PI);
-        cairo_fill(cr);
+    size_t n = gr_sim_count(sim);
+    int top = 0;
+    for (size_t i = 0; i < n; i++)
+        top = layer[i] > top ? layer[i] : top;
+    int ncol = top < 10 ? top + 1 : 10;
+    /* one colour at a time: every layer whose colour it is */
+    for (int c = 0; c < ncol; c++) {
+        double rgb[3];
+        bv_layer_colour(c, rgb);
+        set_colour(C_FIRST + c, rgb);
+        for (size_t i = 0; i < n; i++)
+            if (layer[i] % 10 == c)
+                plarc(x[i], y[i], r[i], r[i], 0, 360, 0, 1);
     }
-    box_outline(cr, &m);
-    title(cr, MARGIN, 22, caption, 15);
-    return finish(s, cr, path, d);
-}
-
-static void arrow_head(cairo_t *cr, double x, double y, double dx, double dy, double len)
-{
-    double l = hypot(dx, dy);
-    if (l == 0)
-        return;
-    dx /= l;
-    dy /= l;
-    cairo_move_to(cr, x, y);
-    cairo_line_to(cr, x - len * dx + 0.5 * len * dy, y - len * dy - 0.5 * len * dx);
-    cairo_line_to(cr, x - len * dx - 0.5 * len * dy, y - len * dy + 0.5 * len * dx);
-    cairo_close_path(cr);
-    cairo_fill(cr);
-}
-
-/* tracks: ntrack polylines of nsamp points, xy[(t * nsamp + s) * 2 + {0,1}] */
-int bv_fig_tracks(const double *xy, int ntrack, int nsamp, const double box[4],
-                  const char *caption, const char *path, int w, int h, gr_diag *d)
-{
-    cairo_surface_t *s;
-    cairo_t *cr = canvas(w, h, &s);
-    frame_map m = fit(box[0], box[1], box[2], box[3], w, h, 30);
-    box_outline(cr, &m);
-    cairo_set_line_width(cr, 1.4);
-    for (int t = 0; t < ntrack && nsamp > 0; t++) {
-        const double *q = xy + (size_t)t * nsamp * 2;
-        const double *c = palette[(2 * t) % 8];
-        cairo_set_source_rgb(cr, c[0] * 0.8, c[1] * 0.8, c[2] * 0.8);
-        cairo_move_to(cr, px(&m, q[0]), py(&m, q[1]));
-        for (int k = 1; k < nsamp; k++)
-            cairo_line_to(cr, px(&m, q[2 * k]), py(&m, q[2 * k + 1]));
-        cairo_stroke(cr);
-        cairo_arc(cr, px(&m, q[0]), py(&m, q[1]), 4, 0, 2 * M_PI);
-        cairo_fill(cr);
-        int a = nsamp > 3 ? nsamp - 3 : 0;
-        double ex = px(&m, q[2 * (nsamp - 1)]), ey = py(&m, q[2 * (nsamp - 1) + 1]);
-        arrow_head(cr, ex, ey, ex - px(&m, q[2 * a]), ey - py(&m, q[2 * a + 1]), 11);
-    }
-    title(cr, MARGIN, 22, caption, 15);
-    return finish(s, cr, path, d);
-}
-
-/* one panel of a time plot: axes with ticks, a curve per series, an optional dashed level */
-typedef struct panel {
-    double x, y, w, h;          /* pixels */
-    double t0, t1, v0, v1;      /* data ranges */
-} panel;
-
-static double nice_step(double range)
-{
-    double raw = range / 5, mag = pow(10, floor(log10(raw))), f = raw / mag;
-    return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
-}
-
-static void axes(cairo_t *cr, const panel *pn, const char *ylabel, const char *xlabel)
-{
-    char txt[64];
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_set_line_width(cr, 1.0);
-    cairo_rectangle(cr, pn->x, pn->y, pn->w, pn->h);
-    cairo_stroke(cr);
-    cairo_set_font_size(cr, 11);
-    double st = nice_step(pn->v1 - pn->v0);
-    for (double v = ceil(pn->v0 / st) * st; v <= pn->v1 + 1e-9 * st; v += st) {
-        double y = pn->y + pn->h * (1 - (v - pn->v0) / (pn->v1 - pn->v0));
-        cairo_move_to(cr, pn->x - 4, y);
-        cairo_line_to(cr, pn->x, y);
-        cairo_stroke(cr);
-        snprintf(txt, sizeof txt, "%g", fabs(v) < 1e-12 * st ? 0.0 : v);
-        cairo_move_to(cr, pn->x - 8 - 6.2 * (double)strlen(txt), y + 4);
-        cairo_show_text(cr, txt);
-    }
-    st = nice_step(pn->t1 - pn->t0);
-    for (double t = ceil(pn->t0 / st) * st; t <= pn->t1 + 1e-9 * st; t += st) {
-        double x = pn->x + pn->w * (t - pn->t0) / (pn->t1 - pn->t0);
-        cairo_move_to(cr, x, pn->y + pn->h);
-        cairo_line_to(cr, x, pn->y + pn->h + 4);
-        cairo_stroke(cr);
-        snprintf(txt, sizeof txt, "%g", t);
-        cairo_move_to(cr, x - 3.1 * (double)strlen(txt), pn->y + pn->h + 16);
-        cairo_show_text(cr, txt);
-    }
-    cairo_move_to(cr, pn->x, pn->y - 6);
-    cairo_show_text(cr, ylabel);
-    if (xlabel) {
-        cairo_move_to(cr, pn->x + pn->w - 60, pn->y + pn->h + 30);
-        cairo_show_text(cr, xlabel);
-    }
-}
-
-static void curve(cairo_t *cr, const panel *pn, const double *t, const double *v, int n)
-{
-    for (int k = 0; k < n; k++) {
-        double x = pn->x + pn->w * (t[k] - pn->t0) / (pn->t1 - pn->t0);
-        double y = pn->y + pn->h * (1 - (v[k] - pn->v0) / (pn->v1 - pn->v0));
-        if (k == 0)
-            cairo_move_to(cr, x, y);
+    box_marks(box, marks, gap);
+    /* the legend: one colour box a layer, the top layer first, counted from 1 */
+    PLINT opt[10], tcol[10], bcol[10], bpat[10];
+    PLFLT bscale[10], bwidth[10];
+    char texts[10][40];
+    const char *text[10];
+    int nl = 0;
+    for (int c = ncol - 1; c >= 0; c--, nl++) {
+        if (top >= 10)
+            snprintf(texts[nl], sizeof texts[nl], "layers %d, %d, ...", c + 1, c + 11);
         else
-            cairo_line_to(cr, x, y);
+            snprintf(texts[nl], sizeof texts[nl], "layer %d%s", c + 1,
+                     c == ncol - 1 && c > 0 ? " (top)" : c == 0 ? " (bottom)" : "");
+        bcol[nl] = C_FIRST + c;
     }
-    cairo_stroke(cr);
+    for (int k = 0; k < nl; k++) {
+        opt[k] = PL_LEGEND_COLOR_BOX;
+        tcol[k] = C_BLACK;
+        bpat[k] = 0;
+        bscale[k] = 0.9;
+        bwidth[k] = 1;
+        text[k] = texts[k];
+    }
+    PLFLT lw, lh;
+    if (nl > 0)
+        pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+                 PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.04,
+                 C_BG, C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.85, 1.9, 0.0, tcol, text, bcol, bpat,
+                 bscale, bwidth, NULL, NULL, NULL, NULL, NULL, NULL, NULL);
+    return fig_close(&g, path, d);
+}
+
+/* twelve colours for twelve tracks: the layers' ten, then two more */
+static void track_colour(int t, double rgb[3])
+{
+    static const double more[2][3] = {{0.55, 0.0, 0.0}, {0.0, 0.35, 0.0}};
+    if (t % 12 < 10)
+        bv_layer_colour(t % 12, rgb);
+    else
+        memcpy(rgb, more[t % 12 - 10], sizeof more[0]);
+}
+
+int bv_fig_tracks(const double *xy, const int32_t *ids, int ntrack, int nsamp,
+                  const double box[4], const bv_scene_marks *marks, const char *caption,
+                  const char *path, int w, int h, gr_diag *d)
+{
+    fig g;
+    int rc = fig_open(&g, path, w, h, d);
+    if (rc)
+        return rc;
+    double gap;
+    box_frame(box, 0.78, caption, &gap);
+    box_marks(box, marks, gap);
+    int nt = ntrack < 12 ? ntrack : 12;
+    PLINT opt[14], tcol[14], lcol[14], lsty[14], scol[14], snum[14];
+    PLFLT lwid[14], sscale[14];
+    char texts[14][40];
+    const char *text[14], *sym[14];
+    for (int t = 0; t < nt && nsamp > 0; t++) {
+        const double *q = xy + (size_t)t * nsamp * 2;
+        double rgb[3];
+        track_colour(t, rgb);
+        set_colour(C_FIRST + t, rgb);
+        plwidth(1.6);
+        /* the path, split where the particle was missing (deleted) */
+        int first = -1, last = -1;
+        for (int k = 0; k <= nsamp; k++) {
+            int ok = k < nsamp && isfinite(q[2 * k]) && isfinite(q[2 * k + 1]);
+            if (ok && first < 0)
+                first = k;
+            if (ok)
+                last = k;
+            if (ok && k > 0 && isfinite(q[2 * k - 2]) && isfinite(q[2 * k - 1]))
+                line2(q[2 * k - 2], q[2 * k - 1], q[2 * k], q[2 * k + 1]);
+        }
+        plwidth(1);
+        if (first >= 0) {
+            PLFLT sx = q[2 * first], sy = q[2 * first + 1];
+            plstring(1, &sx, &sy, "●");
+            int a = last > first + 2 ? last - 2 : first;
+            double ex = q[2 * last], ey = q[2 * last + 1];
+            arrow_head(ex, ey, ex - q[2 * a], ey - q[2 * a + 1], 0.3 * gap);
+        }
+        opt[t] = PL_LEGEND_LINE;
+        snprintf(texts[t], sizeof texts[t], "particle %d", ids ? (int)ids[t] : t);
+        lcol[t] = C_FIRST + t;
+    }
+    int nl = nt;
+    snprintf(texts[nl], sizeof texts[nl], "start");
+    opt[nl] = PL_LEGEND_SYMBOL;
+    sym[nl] = "●";
+    nl++;
+    snprintf(texts[nl], sizeof texts[nl], "end");
+    opt[nl] = PL_LEGEND_SYMBOL;
+    sym[nl] = "▶";
+    nl++;
+    for (int k = 0; k < nl; k++) {
+        tcol[k] = C_BLACK;
+        text[k] = texts[k];
+        lsty[k] = 1;
+        lwid[k] = 2;
+        scol[k] = C_BLACK;
+        sscale[k] = 1.0;
+        snum[k] = 1;
+        if (k < nt)
+            sym[k] = "";
+        if (k >= nt)
+            lcol[k] = C_BLACK;
+    }
+    PLFLT lw, lh;
+    pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.05, C_BG,
+             C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.8, 1.8, 0.0, tcol, text, NULL, NULL, NULL, NULL,
+             lcol, lsty, lwid, scol, sscale, snum, sym);
+    return fig_close(&g, path, d);
 }
 
 static void range_of(const double *const *v, int ns, int n, double extra, double *lo,
@@ -201,54 +314,104 @@ static void range_of(const double *const *v, int ns, int n, double extra, double
     *lo = fmin(0, extra);
     *hi = fmax(0, extra);
     for (int s = 0; s < ns; s++)
-        for (int k = 0; k < n; k++) {
-            *lo = fmin(*lo, v[s][k]);
-            *hi = fmax(*hi, v[s][k]);
-        }
-    double pad = 0.08 * (*hi - *lo + 1e-30);
+        for (int k = 0; k < n; k++)
+            if (isfinite(v[s][k])) {
+                *lo = fmin(*lo, v[s][k]);
+                *hi = fmax(*hi, v[s][k]);
+            }
+    double pad = 0.08 * (*hi - *lo);
+    if (!(pad > 0))
+        pad = fmax(1e-3 * fabs(*hi), 1.0);
     *hi += pad;
     *lo = *lo < 0 ? *lo - pad : *lo;
 }
 
-static const double curve_rgb[4][3] = {
-    {0.0, 0.0, 0.0}, {0.80, 0.15, 0.10}, {0.10, 0.35, 0.80}, {0.15, 0.55, 0.20}};
+#define BV_LEGEND_MAX 20
+/* PLplot line styles: solid, long dashes, long-short, and a third dash pattern; the weight's
+ * short dashes (2) are none of them */
+static const PLINT curve_style[4] = {1, 3, 5, 7};
 
-/* normal (top) and shear (bottom) stresses of ns walls over n samples */
+/* normal (top) and shear (bottom) stresses of ns walls over n samples, one colour and line
+ * style a wall, the legend beside the top panel */
 int bv_fig_stresses(const double *t, int n, const double *const *sn, const double *const *tau,
                     const char *const *names, int ns, double weight, const char *path, int w,
                     int h, gr_diag *d)
 {
-    cairo_surface_t *s;
-    cairo_t *cr = canvas(w, h, &s);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    double ph = (h - 110) / 2.0;
-    panel top = {80, 40, w - 200, ph, t[0], t[n - 1] > t[0] ? t[n - 1] : t[0] + 1, 0, 1};
-    panel bot = top;
-    bot.y = top.y + ph + 45;
-    range_of(sn, ns, n, weight, &top.v0, &top.v1);
-    range_of(tau, ns, n, 0, &bot.v0, &bot.v1);
-    axes(cr, &top, "(a) normal stress sigma_n, N/m", NULL);
-    axes(cr, &bot, "(b) shear stress tau, N/m", "time, s");
-    for (int k = 0; k < ns; k++) {
-        const double *c = curve_rgb[(k + 1) % 4];
-        cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-        cairo_set_line_width(cr, 1.6);
-        curve(cr, &top, t, sn[k], n);
-        curve(cr, &bot, t, tau[k], n);
-        char label[64];
-        snprintf(label, sizeof label, "%d: %s", k + 1, names[k]);
-        cairo_move_to(cr, top.x + top.w + 15, top.y + 20 + 18 * k);
-        cairo_show_text(cr, label);
+    fig g;
+    int rc = fig_open(&g, path, w, h, d);
+    if (rc)
+        return rc;
+    double t0 = t[0], t1 = t[n - 1] > t[0] ? t[n - 1] : t[0] + 1, lo, hi;
+    static const unsigned char rgb[4][3] = {
+        {204, 38, 26}, {26, 89, 204}, {38, 140, 51}, {148, 103, 189}};
+    for (int k = 0; k < 4; k++)
+        plscol0(C_FIRST + k, rgb[k][0], rgb[k][1], rgb[k][2]);
+    PLFLT *tt = (PLFLT *)t;
+    for (int panel = 0; panel < 2; panel++) {
+        const double *const *v = panel ? tau : sn;
+        range_of(v, ns, n, panel ? 0 : weight, &lo, &hi);
+        if (panel == 0)
+            plvpor(0.11, 0.78, 0.55, 0.91);
+        else
+            plvpor(0.11, 0.78, 0.10, 0.46);
+        plwind(t0, t1, lo, hi);
+        plcol0(C_BLACK);
+        plbox(panel ? "bcnst" : "bcst", 0, 0, "bcnstv", 0, 0);
+        plmtex("l", 3.6, 0.5, 0.5, panel ? "shear stress #gt, N/m" : "normal stress #gs#dn#u, N/m");
+        plmtex("t", 0.6, 0.0, 0.0, panel ? "(b)" : "(a)");
+        if (panel)
+            plmtex("b", 2.8, 0.5, 0.5, "run time, s");
+        if (lo < 0 && hi > 0) {   /* the zero line */
+            plcol0(C_LIGHT);
+            line2(t0, 0, t1, 0);
+        }
+        for (int k = 0; k < ns; k++) {
+            plcol0(C_FIRST + k % 4);
+            pllsty(curve_style[k % 4]);
+            plwidth(1.6);
+            plline(n, tt, (PLFLT *)v[k]);
+        }
+        pllsty(1);
+        plwidth(1);
+        if (panel == 0 && weight > 0) {   /* the weight of the material over the floor */
+            plcol0(C_GREY);
+            pllsty(2);
+            plwidth(1.3);
+            line2(t0, weight, t1, weight);
+            pllsty(1);
+            plwidth(1);
+        }
     }
-    if (weight > 0) {   /* the weight of the material spread over the floor */
-        double dash[] = {6, 4};
-        cairo_set_dash(cr, dash, 2, 0);
-        cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-        double wt[2] = {top.t0, top.t1}, wv[2] = {weight, weight};
-        curve(cr, &top, wt, wv, 2);
-        cairo_set_dash(cr, NULL, 0, 0);
-        cairo_move_to(cr, top.x + top.w + 15, top.y + 20 + 18 * ns);
-        cairo_show_text(cr, "- - weight/l");
+    /* the legend, right of the top panel */
+    plvpor(0.11, 0.78, 0.55, 0.91);
+    plwind(t0, t1, 0, 1);
+    PLINT opt[BV_LEGEND_MAX], tcol[BV_LEGEND_MAX], lcol[BV_LEGEND_MAX], lsty[BV_LEGEND_MAX];
+    PLFLT lwid[BV_LEGEND_MAX];
+    char texts[BV_LEGEND_MAX][64];
+    const char *text[BV_LEGEND_MAX];
+    int nl = 0;
+    for (int k = 0; k < ns && nl < BV_LEGEND_MAX - 1; k++, nl++) {
+        snprintf(texts[nl], sizeof texts[nl], "%d: %s", k + 1, names[k]);
+        lcol[nl] = C_FIRST + k % 4;
+        lsty[nl] = curve_style[k % 4];
+        lwid[nl] = 1.6;
     }
-    return finish(s, cr, path, d);
+    if (weight > 0) {
+        snprintf(texts[nl], sizeof texts[nl], "weight / l");
+        lcol[nl] = C_GREY;
+        lsty[nl] = 2;
+        lwid[nl++] = 1.3;
+    }
+    for (int k = 0; k < nl; k++) {
+        opt[k] = PL_LEGEND_LINE;
+        tcol[k] = C_BLACK;
+        text[k] = texts[k];
+    }
+    PLFLT lw, lh;
+    if (nl > 0)
+        pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+                 PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.08,
+                 C_BG, C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.85, 1.9, 0.0, tcol, text, NULL, NULL,
+                 NULL, NULL, lcol, lsty, lwid, NULL, NULL, NULL, NULL);
+    return fig_close(&g, path, d);
 }

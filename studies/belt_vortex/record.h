@@ -16,6 +16,7 @@ typedef struct bv_record {
     gr_flow_field *flow;
     int nsamp, cap;
     double box[4], t0, weight, rmax;
+    bv_scene_marks marks;   /* belts and corners on the box pictures */
 } bv_record;
 
 /* the study's parameters and, while it records, its record */

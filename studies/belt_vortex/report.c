@@ -39,9 +39,10 @@ static int draw(gr_run *run, const bv_record *r, gr_diag *d)
             for (int c = 0; c < 2; c++)
                 xy[((size_t)q * r->nsamp + k) * 2 + c] = r->txy[((size_t)k * r->ntrack + q) * 2 + c];
     snprintf(path, sizeof path, "%s/fig4_trajectories.png", dir);
-    snprintf(cap, sizeof cap, "trajectories over %.2f s (dot: start, arrow: end)",
-             r->t[r->nsamp - 1]);
-    int rc = bv_fig_tracks(xy, r->ntrack, r->nsamp, r->box, cap, path, r->w, r->h, d);
+    snprintf(cap, sizeof cap, "trajectories, run time %.2f to %.2f s (stage '%s')",
+             r->t0 + r->t[0], r->t0 + r->t[r->nsamp - 1], gr_run_stage_name(run, r->stage));
+    int rc = bv_fig_tracks(xy, r->track_id, r->ntrack, r->nsamp, r->box, &r->marks, cap, path,
+                           r->w, r->h, d);
     free(xy);
     const double *sn[BV_MAXW], *tau[BV_MAXW];
     const char *names[BV_MAXW];
@@ -62,9 +63,15 @@ static int draw(gr_run *run, const bv_record *r, gr_diag *d)
     int floor = wall_index(sim, "BC");
     double L = floor >= 0 ? gr_sim_wall_measure_length(sim, floor) : 0;
     snprintf(path, sizeof path, "%s/fig5_stresses.png", dir);
+    double *tr = rc ? NULL : malloc((size_t)r->nsamp * sizeof *tr);   /* in run time */
+    if (!rc && !tr)
+        return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
+    for (int k = 0; !rc && k < r->nsamp; k++)
+        tr[k] = r->t0 + r->t[k];
     if (!rc)
-        rc = bv_fig_stresses(r->t, r->nsamp, sn, tau, names, nw, L > 0 ? r->weight / L : 0,
+        rc = bv_fig_stresses(tr, r->nsamp, sn, tau, names, nw, L > 0 ? r->weight / L : 0,
                              path, r->w, r->h + 160, d);
+    free(tr);
     return rc;
 }
 

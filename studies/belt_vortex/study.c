@@ -163,6 +163,74 @@ static void measure_box(bv_record *r, const gr_sim *sim)
     r->box[3] += 0.35 * (r->box[3] - r->box[1]);
 }
 
+/* What the box pictures mark: each belt wall of the recorded stage (law "belt" with an
+ * axis-aligned normal) with the direction its surface runs and its speed in that stage (the
+ * stage's override, else the wall's own; a piecewise profile's last speed), as the scenario
+ * gives them to the belt boundary; and the corners A-D when the walls AB, BC and CD exist. */
+static void scene_marks(bv_record *r, const gr_run *run, int stage)
+{
+    const gr_scenario *sc = gr_run_scenario(run);
+    const gr_sim *sim = gr_run_sim((gr_run *)run);
+    bv_scene_marks *mk = &r->marks;
+    int named = 0;
+    char key[200];
+    for (int w = 0; w < gr_sim_wall_count(sim); w++) {
+        gr_wall_stats st;
+        gr_sim_wall_stats(sim, w, &st);
+        named += !strcmp(st.name, "AB") || !strcmp(st.name, "BC") || !strcmp(st.name, "CD");
+        snprintf(key, sizeof key, "walls.[%d].law", w);
+        const char *law = gr_scenario_string(sc, key);
+        if (!law || strcmp(law, "belt") || mk->nbelts >= 4)
+            continue;
+        bv_belt *b = &mk->belts[mk->nbelts];
+        double n[3] = {0}, t[3] = {0}, sp[64];
+        snprintf(key, sizeof key, "walls.[%d].normal", w);
+        if (gr_scenario_numbers(sc, key, n, 3) < 2)
+            continue;
+        double ln = hypot(n[0], n[1]);
+        if (!(ln > 0))
+            continue;
+        n[0] /= ln, n[1] /= ln;
+        /* direction, else tangent, else the belt's default tangent (n_y, -n_x) */
+        snprintf(key, sizeof key, "walls.[%d].direction", w);
+        int got = gr_scenario_numbers(sc, key, t, 3);
+        snprintf(key, sizeof key, "walls.[%d].tangent", w);
+        if (got < 2)
+            got = gr_scenario_numbers(sc, key, t, 3);
+        if (got < 2)
+            t[0] = n[1], t[1] = -n[0];
+        double dn = t[0] * n[0] + t[1] * n[1];   /* projected onto the wall */
+        t[0] -= dn * n[0], t[1] -= dn * n[1];
+        double lt = hypot(t[0], t[1]);
+        if (!(lt > 0))
+            continue;
+        double speed = 0;
+        const char *keys[2] = {"stages.[%d].walls.%s.", "walls.[%d]."};
+        for (int k = 0; k < 2; k++) {
+            char base[160];
+            if (k == 0)
+                snprintf(base, sizeof base, keys[0], stage, st.name);
+            else
+                snprintf(base, sizeof base, keys[1], w);
+            snprintf(key, sizeof key, "%sspeeds", base);
+            int ns = gr_scenario_numbers(sc, key, sp, 64);
+            if (ns > 0 && ns <= 64) {
+                speed = sp[ns - 1];
+                break;
+            }
+            snprintf(key, sizeof key, "%sspeed", base);
+            if (gr_scenario_numbers(sc, key, &speed, 1) == 1)
+                break;
+        }
+        snprintf(b->name, sizeof b->name, "%s", st.name);
+        b->normal[0] = n[0], b->normal[1] = n[1];
+        b->dir[0] = t[0] / lt, b->dir[1] = t[1] / lt;
+        b->speed = speed;
+        mk->nbelts++;
+    }
+    mk->corners = named == 3;
+}
+
 static int record_begin(bv_study *s, gr_run *run, int stage, gr_diag *d)
 {
     gr_sim *sim = gr_run_sim(run);
@@ -178,6 +246,7 @@ static int record_begin(bv_study *s, gr_run *run, int stage, gr_diag *d)
     r->w = s->w;
     r->h = s->h;
     measure_box(r, sim);
+    scene_marks(r, run, stage);
     /* square cells of about 4 particle diameters (a few dozen particles each), at least 8
      * across so the gradients have interior cells */
     double cell = fmin(8 * r->rmax, (r->box[2] - r->box[0]) / 8);
@@ -227,10 +296,10 @@ static int snapshot(bv_record *r, gr_run *run, gr_diag *d)
         return GR_OK;
     char path[4200], cap[200];
     snprintf(path, sizeof path, "%s/fig3_layers_%d.png", gr_run_out_dir(run), r->snaps_done);
-    snprintf(cap, sizeof cap, "coloured layers, t = %.2f s of stage '%s' (%zu particles)",
-             t - r->t0, gr_run_stage_name(run, r->stage), gr_sim_count(sim));
+    snprintf(cap, sizeof cap, "coloured layers at %.2f s of stage '%s' (run time %.2f s), "
+             "%zu particles", t - r->t0, gr_run_stage_name(run, r->stage), t, gr_sim_count(sim));
     r->snaps_done++;
-    return bv_fig_layers(sim, r->box, cap, path, r->w, r->h, d);
+    return bv_fig_layers(sim, r->box, &r->marks, cap, path, r->w, r->h, d);
 }
 
 static int on_tick(void *self, gr_run *run, gr_diag *d)
