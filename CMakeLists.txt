@@ -68,7 +68,6 @@ gr_require_lib(GSLCBLAS gsl/gsl_cblas.h gslcblas libgsl-dev)
 gr_require_lib(CONFIG libconfig.h config libconfig-dev)
 # the figures (the study's, granite ab's, the accuracy bench's): PLplot through pkg-config,
 # its PNGs by the cairo driver (plplot-driver-cairo, checked when a figure is written)
-gr_require_lib(CAIRO cairo/cairo.h cairo libcairo2-dev)  # TEMP
 pkg_check_modules(PLPLOT plplot)
 if(NOT PLPLOT_FOUND)
   message(FATAL_ERROR "granite needs PLplot: install the Debian packages 'libplplot-dev' and "

@@ -1,4 +1,4 @@
-/* Work-precision diagrams with cairo: log-log panels, one curve per knob, PNG. */
+/* Work-precision diagrams with PLplot: log-log panels, one curve per knob, PNG. */
 #ifndef GR_BENCH_WPLOT_H
 #define GR_BENCH_WPLOT_H
 

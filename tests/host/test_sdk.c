@@ -268,7 +268,7 @@ static void installed_cli_runs_template(void)
     if (strstr(out, GR_BINARY_DIR))
         fail_msg("the installed granite used the build tree:\n%s", out);
     free(out);
-    /* no figures: they go through cairo and fontconfig, whose static caches LeakSanitizer
+    /* no figures: they go through PLplot, cairo and fontconfig, whose static caches LeakSanitizer
      * reports in the sanitizer build; this test is about the plugin, not the figures */
     free(sh_ok("installed granite run", "cd / && GRANITE_PLUGIN_PATH='%s' '%s/bin/granite' "
                "run '%s' -q -o '%s' --set output.figures=false", b, p, cfg, at("out")));
