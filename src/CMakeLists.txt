@@ -8,7 +8,7 @@ set(GR_LIB_SOURCES
   host/chain.c host/instance.c host/params.c host/registry.c
   io/cache.c io/checkpoint.c io/paraview.c io/vtk.c io/walls_csv.c
   observe/flow.c observe/heap.c observe/paired.c observe/series.c observe/window.c
-  scene/build.c scene/cache.c scene/generate.c scene/lookup.c scene/run.c scene/scenario.c
+  scene/build.c scene/cache.c scene/generate.c scene/keys.c scene/lookup.c scene/run.c scene/scenario.c
   scene/stages.c)
 add_library(granite_objects OBJECT ${GR_LIB_SOURCES})
 set_target_properties(granite_objects PROPERTIES POSITION_INDEPENDENT_CODE ON

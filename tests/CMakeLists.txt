@@ -62,3 +62,7 @@ target_link_libraries(fuzz_make_seeds PRIVATE granite_internal ${MATH_LIB})
 add_test(NAME test_stability_dense COMMAND test_stability --dense)
 set_tests_properties(test_stability_dense PROPERTIES LABELS slow TIMEOUT 900
   ENVIRONMENT "GRANITE_PLUGIN_PATH=;LTDL_LIBRARY_PATH=;CMOCKA_MESSAGE_OUTPUT=stdout")
+
+# docs/scenario.md is `granite keys`, the validator's key table: regenerate it and compare
+add_test(NAME scenario_keys_doc COMMAND sh -c
+  "\"$<TARGET_FILE:granite_cli>\" keys | diff -u \"${PROJECT_SOURCE_DIR}/docs/scenario.md\" - || { echo 'docs/scenario.md differs from granite keys: regenerate it with granite keys > docs/scenario.md'; exit 1; }")

@@ -92,6 +92,9 @@ GR_API int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d);
  * gr_scenario_string returns a string value, NULL when absent or not a string. */
 GR_API int gr_scenario_numbers(const gr_scenario *sc, const char *path, double *out, int n);
 GR_API const char *gr_scenario_string(const gr_scenario *sc, const char *path);
+/* docs/scenario.md: every scenario key with its type, unit, default, range and meaning, from
+ * the table the validator checks scenarios against */
+GR_API int gr_scenario_keys_markdown(FILE *f);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */

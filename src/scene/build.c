@@ -35,7 +35,7 @@ static int read_materials(const gr_scenario *sc, gr_sim_def *def, gr_diag *d)
         const config_setting_t *m = config_setting_get_elem(ms, (unsigned)k);
         gr_material *mt = &def->mats[k];
         *mt = (gr_material){"default", 2500.0, 1e10, 0.25};
-        int rc = gr_sc_keys(sc, m, "name,density,E,nu", "material", d);
+        int rc = gr_sc_keys_of(sc, m, "materials.[]", "material", d);
         if (!rc && !config_setting_lookup_string(m, "name", &mt->name))
             rc = gr_diag_set(d, GR_ERR_INVALID, "%s: material needs a name", WHERE(m));
         if (!rc)
@@ -62,9 +62,7 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
     char where[600];
     const gr_scenario *sc = run->sc;
     const config_t *cfg = &sc->cfg;
-    int rc = gr_sc_keys(sc, config_root_setting(cfg),
-                        "dimension,gravity,materials,contact,walls,particles,time,neighbor,"
-                        "measure,output,stages,title,boundary,guards,study", "scenario", d);
+    int rc = gr_sc_keys_of(sc, config_root_setting(cfg), "", "scenario", d);
     if (rc)
         return rc;
     const config_setting_t *dim = config_lookup(cfg, "dimension");
@@ -78,7 +76,7 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
     if ((rc = gr_sc_vector(sc, root, "gravity", def->dim, def->gravity, d)))
         return rc;
     const config_setting_t *ms = config_lookup(cfg, "measure");
-    rc = gr_sc_keys(sc, ms, "floor,moment_point", "measure", d);
+    rc = gr_sc_keys_of(sc, ms, "measure", "measure", d);
     if (!rc)
         rc = gr_sc_number(sc, ms, "floor", -1e300, 1e300, &def->floor_level, d);
     if (!rc)
@@ -167,7 +165,7 @@ static int read_boundary(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
     char where[600];
     const config_setting_t *b = config_lookup(&sc->cfg, "boundary");
     double every = 100;
-    int rc = gr_sc_keys(sc, b, "escape,check_every", "boundary", d);
+    int rc = gr_sc_keys_of(sc, b, "boundary", "boundary", d);
     if (!rc)
         rc = gr_sc_number(sc, b, "check_every", 0, 1e12, &every, d);
     if (rc)
@@ -193,7 +191,7 @@ static int read_neighbor(const gr_scenario *sc, scene_parts *sp, gr_diag *d)
 {
     const config_setting_t *nb = config_lookup(&sc->cfg, "neighbor");
     sp->skin = 0.5;   /* of the largest radius; see bench/ for the measurement */
-    int rc = gr_sc_keys(sc, nb, "skin", "neighbor", d);
+    int rc = gr_sc_keys_of(sc, nb, "neighbor", "neighbor", d);
     return rc ? rc : gr_sc_number(sc, nb, "skin", 1e-3, 100.0, &sp->skin, d);
 }
 
@@ -202,7 +200,7 @@ static int read_time(gr_run *run, scene_parts *sp, gr_diag *d)
     char where[600];
     const gr_scenario *sc = run->sc;
     const config_setting_t *t = config_lookup(&sc->cfg, "time");
-    int rc = gr_sc_keys(sc, t, "step,fraction,integrator,duration,force", "time", d);
+    int rc = gr_sc_keys_of(sc, t, "time", "time", d);
     sp->frac = 0.2;
     if (!rc)
         rc = gr_sc_number(sc, t, "fraction", 1e-6, 10.0, &sp->frac, d);
@@ -239,7 +237,7 @@ static int read_stage(const gr_scenario *sc, const config_setting_t *g, gr_stage
                       gr_diag *d)
 {
     char where[600];
-    int rc = gr_sc_keys(sc, g, "name,duration,until_ke,min_time,delete_above,layers,walls,cache",
+    int rc = gr_sc_keys_of(sc, g, "stages.[]",
                         "stage", d);
     const char *name = "run";
     config_setting_lookup_string(g, "name", &name);
@@ -302,7 +300,7 @@ static int read_guards(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
     t->max_travel = 0.5;
     t->max_ke_jump = 0;
     t->ke_floor = -1;
-    int rc = gr_sc_keys(sc, g, "check_every,max_overlap,max_travel,max_ke_jump,ke_floor",
+    int rc = gr_sc_keys_of(sc, g, "guards",
                         "guards", d);
     if (!rc)
         rc = gr_sc_number(sc, g, "check_every", 0, 1e12, &every, d);
@@ -357,7 +355,7 @@ static int read_output(gr_run *run, gr_diag *d)
                                "group now (study = { name = \"belt_vortex\"; %s = ...; })",
                                WHERE(c), moved[k], moved[k]);
     }
-    int rc = gr_sc_keys(sc, o, "every,vtk,vtk_format,contacts,walls,figures,checkpoint_every",
+    int rc = gr_sc_keys_of(sc, o, "output",
                         "output", d);
     if (!rc)
         rc = gr_sc_number(sc, o, "every", 0, 1e300, &every, d);
@@ -508,6 +506,8 @@ int gr_run_build(gr_run *run, gr_diag *d)
         rc = read_output(run, d);
     if (!rc)
         rc = check_step(run, d);
+    if (!rc)   /* what the readers above let pass: every value's type and range */
+        rc = gr_sc_check_types(run->sc, d);
     if (rc)
         return rc;
     sp.tune.skin = sp.skin * gr_sim_max_radius(run->sim);

@@ -363,9 +363,7 @@ static int gen_file(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_di
 static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_diag *d)
 {
     char where[600];
-    int rc = gr_sc_keys(gc->sc, g, "generator,count,min,max,radius,seed,material,layer,"
-                           "velocity,omega,spacing,jitter,attempts,x,r,v,w,path",
-                           "particles", d);
+    int rc = gr_sc_keys_of(gc->sc, g, "particles.[]", "particles", d);
     const char *kind = NULL;
     if (!rc && !config_setting_lookup_string(g, "generator", &kind))
         rc = gr_diag_set(d, GR_ERR_INVALID, "%s: particles need generator = \"random\", "

@@ -104,8 +104,15 @@ static int apply_set(gr_scenario *sc, const char *kv, gr_diag *d)
     const char *eq = strchr(kv, '=');
     if (!eq || eq == kv)
         return gr_diag_set(d, GR_ERR_INVALID, "--set '%s': expected key.path=value", kv);
-    char key[512];
-    snprintf(key, sizeof key, "%.*s", (int)(eq - kv), kv);
+    /* "walls[1].speed" is "walls.[1].speed": a list index is a segment of its own */
+    char key[1024];
+    size_t kl = 0;
+    for (const char *p = kv; p < eq && kl + 2 < sizeof key; p++) {
+        if (*p == '[' && kl > 0 && key[kl - 1] != '.')
+            key[kl++] = '.';
+        key[kl++] = *p;
+    }
+    key[kl] = 0;
     const char *val = eq + 1;
     config_setting_t *s = config_root_setting(&sc->cfg);
     char *save = NULL;

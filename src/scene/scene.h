@@ -22,6 +22,11 @@ const char *gr_sc_where(const gr_scenario *sc, const config_setting_t *s, char *
 /* refuse keys a group does not know (known: comma-separated), listing those it does */
 int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *known,
                const char *who, gr_diag *d);
+/* keys.c: gr_sc_keys with the keys the table (keys.c) gives the group (its path: "output",
+ * "materials.[]", "" the top level); every value's type and range checked against it */
+int gr_sc_keys_of(const gr_scenario *sc, const config_setting_t *g, const char *group,
+                  const char *who, gr_diag *d);
+int gr_sc_check_types(const gr_scenario *sc, gr_diag *d);
 /* a number in group g under key, in [lo, hi]; *out unchanged when absent */
 int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
                  double hi, double *out, gr_diag *d);

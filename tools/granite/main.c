@@ -23,6 +23,8 @@ static void usage(FILE *f)
             "  plugin-check FILE.so [--params TEXT]           test a plugin file against the ABI\n"
             "  ab SCENARIO NAME:key=value... [--seeds N]      compare variants on paired\n"
             "                                                 seeds, with intervals and tests\n"
+            "  keys                                           every scenario key as markdown\n"
+            "                                                 (docs/scenario.md)\n"
             "\n"
             "every command takes --help; granite --version prints the version.\n"
             "\n"
@@ -60,6 +62,8 @@ int main(int argc, char **argv)
         return cmd_plugin_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "ab"))
         return cmd_ab(argc - 1, argv + 1);
+    if (!strcmp(cmd, "keys"))   /* the validator's key table (src/scene/keys.c) */
+        return gr_scenario_keys_markdown(stdout) || fflush(stdout) ? EXIT_IO : EXIT_OK;
     fprintf(stderr, "granite: unknown command '%s' (try granite --help)\n", cmd);
     return EXIT_USAGE;
 }
