@@ -89,6 +89,15 @@ GR_API int gr_scenario_shift_seeds(gr_scenario *sc, long k, gr_diag *d);
 /* a canonical hash of the whole scenario after its --set overrides (names, types, values;
  * not formatting or comments) */
 GR_API uint64_t gr_scenario_hash(const gr_scenario *sc);
+/* A value of the scenario (its --set overrides applied) by libconfig path, "walls.[0].speed":
+ * gr_scenario_numbers stores up to n numbers (a number, or a list or array of numbers) in
+ * out and returns how many the value holds, 0 when it is absent or not numeric;
+ * gr_scenario_string returns a string value, NULL when absent or not a string. */
+GR_API int gr_scenario_numbers(const gr_scenario *sc, const char *path, double *out, int n);
+GR_API const char *gr_scenario_string(const gr_scenario *sc, const char *path);
+/* docs/scenario.md: every scenario key with its type, unit, default, range and meaning, from
+ * the table the validator checks scenarios against */
+GR_API int gr_scenario_keys_markdown(FILE *f);
 
 /* ---- the simulation (the engine) -------------------------------------------------------- */
 /* advance nsteps steps */

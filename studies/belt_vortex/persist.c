@@ -3,13 +3,14 @@
  * the resume). Layout, native byte order: magic "BVR1", int32 has_record; then, with a
  * record: int32 stage, ntrack, nsnap, snaps_done, w, h, nsamp, nwalls; double box[4], t0,
  * weight, rmax; int32 track_id[ntrack]; double t[nsamp], txy[nsamp][ntrack][2]; per wall
- * sn, tau, fn, fy [nsamp]; uint64 flow length and gr_flow_field_save's bytes. */
+ * sn, tau, fn, fy, tq [nsamp]; the pictures' marks (bv_scene_marks as it is in memory);
+ * uint64 flow length and gr_flow_field_save's bytes. */
 #include "record.h"
 
 #include <stdlib.h>
 #include <string.h>
 
-#define BV_MAGIC "BVR1"
+#define BV_MAGIC "BVR2"
 #define BV_MAXTRACK 12   /* record_begin's 4 x 3 seeds */
 
 typedef struct out {
@@ -58,7 +59,9 @@ int bv_record_save(const bv_record *r, int nwalls, void **data, size_t *n, gr_di
             put(&o, r->tau[w], ns * sizeof(double));
             put(&o, r->fn[w], ns * sizeof(double));
             put(&o, r->fy[w], ns * sizeof(double));
+            put(&o, r->tq[w], ns * sizeof(double));
         }
+        put(&o, &r->marks, sizeof r->marks);
         void *flow = NULL;
         size_t nf = 0;
         int rc = gr_flow_field_save(r->flow, &flow, &nf, d);
@@ -127,7 +130,7 @@ static int head_sane(const int32_t *h, size_t left)
     if (h[0] < 0 || ntrack < 0 || ntrack > BV_MAXTRACK || h[2] < 0 || h[3] < 0 ||
         h[3] > h[2] || h[4] <= 0 || h[5] <= 0 || nsamp < 0 || nw < 0 || nw > BV_MAXW)
         return 0;
-    size_t per = (1 + 2 * (size_t)ntrack + 4 * (size_t)nw) * sizeof(double);
+    size_t per = (1 + 2 * (size_t)ntrack + 5 * (size_t)nw) * sizeof(double);
     return (size_t)nsamp <= left / (per ? per : 1);
 }
 
@@ -143,7 +146,11 @@ static int read_arrays(in *i, bv_record *r, int nw)
         r->tau[w] = get_doubles(i, have, room);
         r->fn[w] = get_doubles(i, have, room);
         r->fy[w] = get_doubles(i, have, room);
+        r->tq[w] = get_doubles(i, have, room);
     }
+    get(i, &r->marks, sizeof r->marks);
+    if (r->marks.nbelts < 0 || r->marks.nbelts > 4)
+        i->bad = i->bad ? i->bad : 1;
     r->cap = (int)room;
     return i->bad;
 }

@@ -185,14 +185,14 @@ static int exists(const char *dir, const char *name)
     return f != NULL;
 }
 
-/* the number of particles_*.vtu files in dir */
+/* the number of particles_*.vtp files in dir */
 static int count_frames(const char *dir)
 {
     int n = 0;
     DIR *dd = opendir(dir);
     assert_non_null(dd);
     for (struct dirent *e; (e = readdir(dd));)
-        n += !strncmp(e->d_name, "particles_", 10) && strstr(e->d_name, ".vtu");
+        n += !strncmp(e->d_name, "particles_", 10) && strstr(e->d_name, ".vtp");
     closedir(dd);
     return n;
 }

@@ -318,11 +318,11 @@ static void impossible_fill_refused(void **state)
     assert_has(out, "fill.cfg:6: 1000000 particles of radius 0.001 to 0.001 m would fill 314 of "
                     "the region's area; a random fill jams below 0.56");
     free(out);
-    /* 0.555 of the area with 20000 attempts a grain: slow, and said to be going on */
+    /* 0.555 of the area with a million attempts a grain: slow, and said to be going on */
     char cmd[2048], log[700];
     const char *cfg = t_write("slow.cfg", scene_with(
         "particles = ( { generator = \"random\"; count = 28250; min = [0.0, 0.0]; "
-        "max = [0.2, 0.2]; radius = 0.0005; attempts = 20000; } );", NULL));
+        "max = [0.2, 0.2]; radius = 0.0005; attempts = 1000000; } );", NULL));
     snprintf(log, sizeof log, "%s/slow.log", t_tmpdir());
     snprintf(cmd, sizeof cmd, "env GRANITE_PLUGIN_PATH= LTDL_LIBRARY_PATH= timeout -s KILL 4 "
              "%s run %s -o %s/out > %s 2>&1", GR_CLI, cfg, t_tmpdir(), log);

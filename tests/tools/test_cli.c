@@ -363,11 +363,12 @@ static void threads_default_by_size(void **state)
              GR_THREADS_MIN_PARTICLES);
     assert_has(out, want);
     free(out);
-    snprintf(args, sizeof args, "run %s -o %s --threads 2", cfg, dir);
+    /* the same folder again: --overwrite, as a used folder is refused without it */
+    snprintf(args, sizeof args, "run %s -o %s --overwrite --threads 2", cfg, dir);
     assert_int_equal(t_cli(NULL, args, &out), EXIT_OK);
     assert_has(out, "2 threads (--threads)");
     free(out);
-    snprintf(args, sizeof args, "run %s -o %s", cfg, dir);
+    snprintf(args, sizeof args, "run %s -o %s --overwrite", cfg, dir);
     assert_int_equal(t_cli("GRANITE_THREADS=2", args, &out), EXIT_OK);
     assert_has(out, "2 threads (GRANITE_THREADS)");
     free(out);

@@ -17,9 +17,10 @@
 
 /* what the library writes into DIR (src/io, src/scene, tools/granite) and its temporaries */
 static const char *const run_files[] = {
-    "run.args", "run.args.tmp", "walls.csv", "particles.pvd", "particles.pvd.tmp",
-    "particles_[0-9]*.vtu", "particles_[0-9]*.vtu.tmp", "checkpoint.ckpt",
-    "checkpoint.ckpt.tmp*", NULL};
+    "run.args", "run.args.tmp", "walls.csv", "walls.json", "walls.vtp", "walls.vtp.tmp",
+    "open_in_paraview.py", "particles.pvd", "particles.pvd.tmp", "particles_[0-9]*.vtp",
+    "particles_[0-9]*.vtp.tmp", "contacts.pvd", "contacts.pvd.tmp", "contacts_[0-9]*.vtp",
+    "contacts_[0-9]*.vtp.tmp", "checkpoint.ckpt", "checkpoint.ckpt.tmp*", NULL};
 
 /* the studies' files, each list NULL-terminated */
 static const char *const *const study_files[] = {gr_belt_vortex_files};
