@@ -35,6 +35,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdlib.h>
 
 enum { P_MU, P_KT, P_GAMMA_T, P_E, P_NU };
@@ -203,6 +204,73 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
     }
 }
 
+/* The common 3D case as its own loop, like compute2_fast: one material (g8 a constant),
+ * Mindlin kt, coulomb the only slot with history (a literal stride of 4 doubles: s and the
+ * last kt), only locals and restrict arrays, selects instead of branches, so GCC
+ * vectorises the update (its three square roots and divisions two contacts at a time with
+ * SSE2). Each contact gets the operations of keep_force_on_loading and slide in their
+ * order, so the bits are theirs; without a dashpot ('dashpot' a literal false) the division
+ * by kt that only the dashpot needs is left out. */
+__attribute__((always_inline)) static inline void
+compute3_lit(size_t n, double g8, double mu, double gt, double dt, const double *restrict reff,
+             const double *restrict delta, const double *restrict fn,
+             const double *restrict n0, const double *restrict n1, const double *restrict n2,
+             const double *restrict v0, const double *restrict v1, const double *restrict v2,
+             double *restrict f0, double *restrict f1, double *restrict f2,
+             double *restrict st, const bool dashpot)
+{
+    for (size_t k = 0; k < n; k++) {
+        double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[4 * k + 3];
+        /* step 0: the force kept as the overlap grows (keep_force_on_loading) */
+        double load = ((kt > kp) & (kp > 0.0)) ? kp / (kt > 0.0 ? kt : 1.0) : 1.0;
+        double s0 = st[4 * k] * load, s1 = st[4 * k + 1] * load, s2 = st[4 * k + 2] * load;
+        st[4 * k + 3] = kt;
+        double nx = n0[k], ny = n1[k], nz = n2[k], vx = v0[k], vy = v1[k], vz = v2[k];
+        /* step 1: into the tangent plane, length kept */
+        double old2 = s0 * s0 + s1 * s1 + s2 * s2;
+        double sn = s0 * nx + s1 * ny + s2 * nz;
+        s0 -= sn * nx;
+        s1 -= sn * ny;
+        s2 -= sn * nz;
+        double new2 = s0 * s0 + s1 * s1 + s2 * s2;
+        double keep = sqrt(old2 / (new2 + DBL_MIN));
+        /* steps 2-3 */
+        s0 = s0 * keep + vx * dt;
+        s1 = s1 * keep + vy * dt;
+        s2 = s2 * keep + vz * dt;
+        double fx = -kt * s0 - gt * vx, fy = -kt * s1 - gt * vy, fz = -kt * s2 - gt * vz;
+        /* step 4: onto the cone */
+        double ff = fx * fx + fy * fy + fz * fz;
+        double r = mu * fabs(fn[k]) / sqrt(ff + DBL_MIN);
+        double scale = r < 1.0 ? r : 1.0;
+        f0[k] = fx * scale;
+        f1[k] = fy * scale;
+        f2[k] = fz * scale;
+        /* with gt = 0, (scale - 1) gt / kt is a zero of the sign (scale - 1) gt has */
+        double back = (scale - 1.0) * gt * (dashpot ? 1.0 / (kt > 0.0 ? kt : 1.0) : 1.0);
+        back = kt > 0.0 ? back : 0.0;
+        s0 = scale * s0 + back * vx;
+        s1 = scale * s1 + back * vy;
+        s2 = scale * s2 + back * vz;
+        st[4 * k] = s0;
+        st[4 * k + 1] = s1;
+        st[4 * k + 2] = s2;
+    }
+}
+
+static void compute3_fast(const coulomb *c, gr_contact_batch *b)
+{
+    double g8 = c->g8.v[0];
+#define C3(D) compute3_lit(b->n, g8, c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,     \
+                           b->nrm[0], b->nrm[1], b->nrm[2], b->vt[0], b->vt[1], b->vt[2],     \
+                           b->ft[0], b->ft[1], b->ft[2], b->state, D)
+    if (c->gamma_t > 0.0)
+        C3(true);
+    else
+        C3(false);
+#undef C3
+}
+
 /* 2D: the tangent of a contact in the plane is t = z x n = (-n_y, n_x), so the spring is
  * one signed length along t (state[0], and state[1] the last Mindlin kt: 16 bytes, the
  * descriptor's state_size_2d); it needs no rotation as the contact turns, which saves the
@@ -280,6 +348,8 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
         compute2(c, b, 1);
     else if (b->dim == 2)
         compute2(c, b, 0);
+    else if (c->g8.v && c->g8.n == 1 && b->state_stride == 2 * own)
+        compute3_fast(c, b);
     else if (c->g8.v)
         compute3(c, b, 1);
     else

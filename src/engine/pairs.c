@@ -72,38 +72,65 @@ static void apply_pairs2(const gr_batch_buf *bb, size_t n, bool rot, const range
     }
 }
 
-static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, const range_out *o)
+/* 3D: the same, with the arrays in locals (the stores through o->f[a] made the compiler
+ * load them again for every component) and rotation a literal (apply_pairs3) */
+__attribute__((always_inline)) static inline void
+apply_pairs3_lit(const gr_batch_buf *restrict bb, size_t n, const bool rot, const range_out *o)
 {
+    double *fx = o->f[0], *fy = o->f[1], *fz = o->f[2];
+    double *tx = rot ? o->t[0] : NULL, *ty = rot ? o->t[1] : NULL, *tz = rot ? o->t[2] : NULL;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
-        double F[3], c[3], ti[3] = {0}, tj[3] = {0};
-        for (int a = 0; a < 3; a++)
-            F[a] = bb->fn[k] * bb->nrm[a][k] + bb->ft[a][k];
-        if (rot) {
-            gr_cross(c, (double[3]){bb->nrm[0][k], bb->nrm[1][k], bb->nrm[2][k]},
-                     (double[3]){bb->ft[0][k], bb->ft[1][k], bb->ft[2][k]});
-            for (int a = 0; a < 3; a++) {
-                ti[a] = -bb->arm_i[k] * c[a] + bb->mr[a][k];
-                tj[a] = -bb->arm_j[k] * c[a] - bb->mr[a][k];
+        double nx = bb->nrm[0][k], ny = bb->nrm[1][k], nz = bb->nrm[2][k], fn = bb->fn[k];
+        double ftx = bb->ft[0][k], fty = bb->ft[1][k], ftz = bb->ft[2][k];
+        double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
+        fx[i] += Fx;
+        fy[i] += Fy;
+        fz[i] += Fz;
+        double tix = 0, tiy = 0, tiz = 0, tjx = 0, tjy = 0, tjz = 0;
+        if (rot) {   /* the torques of the tangential force, -arm (n x ft), and mr */
+            double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+            double ai = bb->arm_i[k], aj = bb->arm_j[k];
+            double mx = bb->mr[0][k], my = bb->mr[1][k], mz = bb->mr[2][k];
+            tix = -ai * cx + mx;
+            tiy = -ai * cy + my;
+            tiz = -ai * cz + mz;
+            tjx = -aj * cx - mx;
+            tjy = -aj * cy - my;
+            tjz = -aj * cz - mz;
+            tx[i] += tix;
+            ty[i] += tiy;
+            tz[i] += tiz;
+        }
+        if (own_row(o, (size_t)j)) {
+            fx[j] -= Fx;
+            fy[j] -= Fy;
+            fz[j] -= Fz;
+            if (rot) {
+                tx[j] += tjx;
+                ty[j] += tjy;
+                tz[j] += tjz;
+            }
+        } else {
+            double *h = halo_entry(o, (size_t)j);
+            h[0] -= Fx;
+            h[1] -= Fy;
+            h[2] -= Fz;
+            if (rot) {
+                h[3] += tjx;
+                h[4] += tjy;
+                h[5] += tjz;
             }
         }
-        bool own = own_row(o, (size_t)j);
-        double *h = own ? NULL : halo_entry(o, (size_t)j);
-        for (int a = 0; a < 3; a++) {
-            o->f[a][i] += F[a];
-            if (own)
-                o->f[a][j] -= F[a];
-            else
-                h[a] -= F[a];
-            if (!rot)
-                continue;
-            o->t[a][i] += ti[a];
-            if (own)
-                o->t[a][j] += tj[a];
-            else
-                h[3 + a] += tj[a];
-        }
     }
+}
+
+static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, const range_out *o)
+{
+    if (rot)
+        apply_pairs3_lit(bb, n, true, o);
+    else
+        apply_pairs3_lit(bb, n, false, o);
 }
 
 /* Geometry of the n pairs (bb->i, bb->j) of a 2D batch: unit normal j -> i, overlap,
@@ -183,55 +210,80 @@ static void geom2_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
 #undef GEOM2
 }
 
-/* 3D: the same quantities with a 3-component spin */
-static void geom3(const gr_sim *sim, gr_batch_buf *bb, size_t n)
+/* 3D: the same quantities with a 3-component spin, written like geom2 (restrict locals,
+ * selects, literal flags) so that it vectorises too; each contact gets the same operations
+ * in the same order as the scalar loop it replaced, so the bits are unchanged */
+__attribute__((always_inline)) static inline void geom3(const gr_particles *p,
+                                                       gr_batch_buf *restrict bb, size_t n,
+                                                       bool rot, bool vt, bool inertia,
+                                                       bool mats)
 {
-    const gr_particles *p = &sim->p;
-    uint32_t needs = sim->chain.needs;
-    bool mats = pair_materials(sim);
+    const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
+    const double *restrict vx = p->v[0], *restrict vy = p->v[1], *restrict vz = p->v[2];
+    const double *restrict wx = rot ? p->w[0] : NULL, *restrict wy = rot ? p->w[1] : NULL;
+    const double *restrict wz = rot ? p->w[2] : NULL;
+    const double *restrict r = p->r, *restrict im = p->inv_m, *restrict ii = p->inv_i;
+    const int32_t *restrict mat = p->mat;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
-        double dx[3], r2 = 0;
-        for (int a = 0; a < 3; a++) {
-            dx[a] = p->x[a][i] - p->x[a][j];
-            r2 += dx[a] * dx[a];
-        }
-        double dist = sqrt(r2), inv = dist > 0 ? 1.0 / dist : 0;
-        double nv[3] = {dx[0] * inv, dx[1] * inv, dx[2] * inv};
-        if (dist == 0)
-            nv[2] = 1;
-        double delta = p->r[i] + p->r[j] - dist;
-        double ai = p->r[i] - 0.5 * delta, aj = p->r[j] - 0.5 * delta;
+        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+        double dist = sqrt(dx * dx + dy * dy + dz * dz);
+        double inv = 1.0 / (dist > 0 ? dist : 1.0);
+        /* coincident centres: push apart along "up" */
+        double nx = dist > 0 ? dx * inv : 0.0, ny = dist > 0 ? dy * inv : 0.0;
+        double nz = dist > 0 ? dz * inv : 1.0;
+        double ri = r[i], rj = r[j], delta = ri + rj - dist;
+        double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
         if (mats) {
-            bb->mi[k] = p->mat[i];
-            bb->mj[k] = p->mat[j];
+            bb->mi[k] = mat[i];
+            bb->mj[k] = mat[j];
         }
         bb->delta[k] = delta;
         bb->arm_i[k] = ai;
         bb->arm_j[k] = aj;
-        bb->reff[k] = p->r[i] * p->r[j] / (p->r[i] + p->r[j]);
-        bb->meff[k] = 1.0 / (p->inv_m[i] + p->inv_m[j]);
-        double dv[3], vn = 0, s[3] = {0};
-        for (int a = 0; a < 3; a++) {
-            bb->nrm[a][k] = nv[a];
-            dv[a] = p->v[a][i] - p->v[a][j];
-            vn += dv[a] * nv[a];
-        }
+        bb->reff[k] = ri * rj / (ri + rj);
+        bb->meff[k] = 1.0 / (im[i] + im[j]);
+        bb->nrm[0][k] = nx;
+        bb->nrm[1][k] = ny;
+        bb->nrm[2][k] = nz;
+        double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+        double vn = dvx * nx + dvy * ny + dvz * nz;
         bb->vn[k] = vn;
-        if (p->rot && (needs & GR_NEED_INERTIA))
-            bb->ieff[k] = 1.0 / (p->inv_i[i] + p->inv_i[j]);
-        if (p->rot)
-            for (int a = 0; a < 3; a++) {
-                s[a] = ai * p->w[a][i] + aj * p->w[a][j];
-                bb->wr[a][k] = p->w[a][i] - p->w[a][j];
-            }
-        if (!(needs & GR_NEED_VT))
-            continue;
-        double sxn[3];
-        gr_cross(sxn, s, nv);
-        for (int a = 0; a < 3; a++)
-            bb->vt[a][k] = dv[a] - sxn[a] - vn * nv[a];
+        if (inertia)
+            bb->ieff[k] = 1.0 / (ii[i] + ii[j]);
+        double sx = 0, sy = 0, sz = 0;
+        if (rot) {
+            sx = ai * wx[i] + aj * wx[j];
+            sy = ai * wy[i] + aj * wy[j];
+            sz = ai * wz[i] + aj * wz[j];
+            bb->wr[0][k] = wx[i] - wx[j];
+            bb->wr[1][k] = wy[i] - wy[j];
+            bb->wr[2][k] = wz[i] - wz[j];
+        }
+        if (vt) {   /* v_rel = dv - s x n, minus its normal part */
+            bb->vt[0][k] = dvx - (sy * nz - sz * ny) - vn * nx;
+            bb->vt[1][k] = dvy - (sz * nx - sx * nz) - vn * ny;
+            bb->vt[2][k] = dvz - (sx * ny - sy * nx) - vn * nz;
+        }
     }
+}
+
+static void geom3_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
+{
+    const gr_particles *p = &sim->p;
+    uint32_t needs = sim->chain.needs;
+    bool vt = needs & GR_NEED_VT, inertia = p->rot && (needs & GR_NEED_INERTIA);
+    bool mats = pair_materials(sim);
+#define GEOM3(R, V, I) (mats ? geom3(p, bb, n, R, V, I, true) : geom3(p, bb, n, R, V, I, false))
+    switch ((p->rot ? 4 : 0) | (vt ? 2 : 0) | (inertia ? 1 : 0)) {
+    case 7: GEOM3(true, true, true); break;
+    case 6: GEOM3(true, true, false); break;
+    case 5: GEOM3(true, false, true); break;
+    case 4: GEOM3(true, false, false); break;
+    case 2: GEOM3(false, true, false); break;
+    default: GEOM3(false, false, false); break;
+    }
+#undef GEOM3
 }
 
 /* kept out of line: inlined, it crowded the scan loop's registers */
@@ -242,7 +294,7 @@ __attribute__((noinline)) static int flush_pairs(gr_sim *sim, gr_batch_buf *bb, 
     if (sim->dim == 2)
         geom2_any(sim, bb, n);
     else
-        geom3(sim, bb, n);
+        geom3_any(sim, bb, n);
     int rc = gr_batch_run(sim, bb, &sim->chain, n, d);
     if (rc)
         return rc;
