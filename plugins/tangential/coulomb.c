@@ -204,20 +204,20 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
     }
 }
 
-/* The common 3D case as its own loop, like compute2_fast: one material (g8 a constant),
+/* The common 3D case as its own loops, like compute2_fast: one material (g8 a constant),
  * Mindlin kt, coulomb the only slot with history (a literal stride of 4 doubles: s and the
  * last kt), only locals and restrict arrays, selects instead of branches, so GCC
- * vectorises the update (its three square roots and divisions two contacts at a time with
+ * vectorises the update (its square roots and divisions two contacts at a time with
  * SSE2). Each contact gets the operations of keep_force_on_loading and slide in their
- * order, so the bits are theirs; without a dashpot ('dashpot' a literal false) the division
- * by kt that only the dashpot needs is left out. */
-__attribute__((always_inline)) static inline void
-compute3_lit(size_t n, double g8, double mu, double gt, double dt, const double *restrict reff,
-             const double *restrict delta, const double *restrict fn,
-             const double *restrict n0, const double *restrict n1, const double *restrict n2,
-             const double *restrict v0, const double *restrict v1, const double *restrict v2,
-             double *restrict f0, double *restrict f1, double *restrict f2,
-             double *restrict st, const bool dashpot)
+ * order, so the bits are theirs. This loop is the one with a dashpot; compute3_nodash
+ * below the one without. */
+static void compute3_dash(size_t n, double g8, double mu, double gt, double dt,
+                          const double *restrict reff, const double *restrict delta,
+                          const double *restrict fn, const double *restrict n0,
+                          const double *restrict n1, const double *restrict n2,
+                          const double *restrict v0, const double *restrict v1,
+                          const double *restrict v2, double *restrict f0,
+                          double *restrict f1, double *restrict f2, double *restrict st)
 {
     for (size_t k = 0; k < n; k++) {
         double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[4 * k + 3];
@@ -246,29 +246,122 @@ compute3_lit(size_t n, double g8, double mu, double gt, double dt, const double 
         f0[k] = fx * scale;
         f1[k] = fy * scale;
         f2[k] = fz * scale;
-        /* with gt = 0, (scale - 1) gt / kt is a zero of the sign (scale - 1) gt has */
-        double back = (scale - 1.0) * gt * (dashpot ? 1.0 / (kt > 0.0 ? kt : 1.0) : 1.0);
-        back = kt > 0.0 ? back : 0.0;
-        s0 = scale * s0 + back * vx;
-        s1 = scale * s1 + back * vy;
-        s2 = scale * s2 + back * vz;
+        double back = kt > 0.0 ? (scale - 1.0) * gt * (1.0 / (kt > 0.0 ? kt : 1.0)) : 0.0;
+        st[4 * k] = scale * s0 + back * vx;
+        st[4 * k + 1] = scale * s1 + back * vy;
+        st[4 * k + 2] = scale * s2 + back * vz;
+    }
+}
+
+/* Without a dashpot a contact that sticks (the most, in a pack at rest) needs no third
+ * square root and division, and no division by kt: its force is inside the cone whenever |f|^2 is below
+ * (mu |fn|)^2 by a margin that covers their rounding. So the update runs in passes over
+ * up to C3_BLOCK contacts: the vectorised update up to f (pre), which also marks the
+ * contacts that may slide; r = mu |fn| / |f| for those alone; the vectorised scaling of
+ * f and s by the result (1 for the others). A contact gets the operations and bits of
+ * compute3_lit either way (the margin: a marked contact computes r exactly, an unmarked
+ * one has r >= 1 for certain, so scale = 1 as there; with gt = 0 the term (scale - 1) gt
+ * / kt of s is a zero of the sign (scale - 1) gt has). Against one vectorised loop that
+ * computes r for every contact: 5 % less CPU time on the 3D peer column, where a few per
+ * cent of the contacts slide (docs/performance.md). */
+#define C3_BLOCK 256
+
+static void compute3_stick(size_t n, double g8, double mu, double dt,
+                           const double *restrict reff, const double *restrict delta,
+                           const double *restrict fn, const double *restrict n0,
+                           const double *restrict n1, const double *restrict n2,
+                           const double *restrict v0, const double *restrict v1,
+                           const double *restrict v2, double *restrict f0,
+                           double *restrict f1, double *restrict f2, double *restrict st,
+                           double *restrict ff, double *restrict mufn, double *restrict scale,
+                           double *restrict maybe)
+{
+    for (size_t k = 0; k < n; k++) {
+        double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[4 * k + 3];
+        double load = ((kt > kp) & (kp > 0.0)) ? kp / (kt > 0.0 ? kt : 1.0) : 1.0;
+        double s0 = st[4 * k] * load, s1 = st[4 * k + 1] * load, s2 = st[4 * k + 2] * load;
+        st[4 * k + 3] = kt;
+        double nx = n0[k], ny = n1[k], nz = n2[k], vx = v0[k], vy = v1[k], vz = v2[k];
+        double old2 = s0 * s0 + s1 * s1 + s2 * s2;
+        double sn = s0 * nx + s1 * ny + s2 * nz;
+        s0 -= sn * nx;
+        s1 -= sn * ny;
+        s2 -= sn * nz;
+        double new2 = s0 * s0 + s1 * s1 + s2 * s2;
+        double keep = sqrt(old2 / (new2 + DBL_MIN));
+        s0 = s0 * keep + vx * dt;
+        s1 = s1 * keep + vy * dt;
+        s2 = s2 * keep + vz * dt;
+        /* gt = 0: the dashpot term - 0 v kept for its bits (the sign of a zero force) */
+        double fx = -kt * s0 - 0.0 * vx, fy = -kt * s1 - 0.0 * vy, fz = -kt * s2 - 0.0 * vz;
+        double q = fx * fx + fy * fy + fz * fz + DBL_MIN, m = mu * fabs(fn[k]);
+        f0[k] = fx;
+        f1[k] = fy;
+        f2[k] = fz;
         st[4 * k] = s0;
         st[4 * k + 1] = s1;
         st[4 * k + 2] = s2;
+        ff[k] = q;
+        mufn[k] = m;
+        scale[k] = 1.0;
+        /* strict, so an infinite or NaN |f| is marked too */
+        maybe[k] = q < m * m * (1.0 - 0x1p-30) ? 0.0 : 1.0;
+    }
+}
+
+static void compute3_scale(size_t n, double gt, const double *restrict v0,
+                           const double *restrict v1, const double *restrict v2,
+                           double *restrict f0, double *restrict f1, double *restrict f2,
+                           double *restrict st, const double *restrict scale)
+{
+    for (size_t k = 0; k < n; k++) {
+        double sc = scale[k], kt = st[4 * k + 3];
+        f0[k] *= sc;
+        f1[k] *= sc;
+        f2[k] *= sc;
+        double back = kt > 0.0 ? (sc - 1.0) * gt * 1.0 : 0.0;
+        st[4 * k] = sc * st[4 * k] + back * v0[k];
+        st[4 * k + 1] = sc * st[4 * k + 1] + back * v1[k];
+        st[4 * k + 2] = sc * st[4 * k + 2] + back * v2[k];
+    }
+}
+
+static void compute3_nodash(const coulomb *c, gr_contact_batch *b)
+{
+    const double g8 = c->g8.v[0], gt = c->gamma_t;
+    double ff[C3_BLOCK], mufn[C3_BLOCK], scale[C3_BLOCK];
+    double maybe[C3_BLOCK];   /* 1 or 0, a double: SSE2 selects no 64-bit integers */
+    uint16_t idx[C3_BLOCK];
+    for (size_t k0 = 0; k0 < b->n; k0 += C3_BLOCK) {
+        size_t m = b->n - k0 < C3_BLOCK ? b->n - k0 : C3_BLOCK;
+        double *st = (double *)b->state + 4 * k0;
+        compute3_stick(m, g8, c->mu, b->dt, b->reff + k0, b->delta + k0, b->fn + k0,
+                       b->nrm[0] + k0, b->nrm[1] + k0, b->nrm[2] + k0, b->vt[0] + k0,
+                       b->vt[1] + k0, b->vt[2] + k0, b->ft[0] + k0, b->ft[1] + k0,
+                       b->ft[2] + k0, st, ff, mufn, scale, maybe);
+        size_t nm = 0;
+        for (size_t k = 0; k < m; k++) {   /* the marked ones, without a branch */
+            idx[nm] = (uint16_t)k;
+            nm += maybe[k] > 0.0;
+        }
+        for (size_t q = 0; q < nm; q++) {
+            size_t k = idx[q];
+            double r = mufn[k] / sqrt(ff[k]);
+            scale[k] = r < 1.0 ? r : 1.0;
+        }
+        compute3_scale(m, gt, b->vt[0] + k0, b->vt[1] + k0, b->vt[2] + k0, b->ft[0] + k0,
+                       b->ft[1] + k0, b->ft[2] + k0, st, scale);
     }
 }
 
 static void compute3_fast(const coulomb *c, gr_contact_batch *b)
 {
-    double g8 = c->g8.v[0];
-#define C3(D) compute3_lit(b->n, g8, c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,     \
-                           b->nrm[0], b->nrm[1], b->nrm[2], b->vt[0], b->vt[1], b->vt[2],     \
-                           b->ft[0], b->ft[1], b->ft[2], b->state, D)
     if (c->gamma_t > 0.0)
-        C3(true);
+        compute3_dash(b->n, c->g8.v[0], c->mu, c->gamma_t, b->dt, b->reff, b->delta, b->fn,
+                      b->nrm[0], b->nrm[1], b->nrm[2], b->vt[0], b->vt[1], b->vt[2],
+                      b->ft[0], b->ft[1], b->ft[2], b->state);
     else
-        C3(false);
-#undef C3
+        compute3_nodash(c, b);
 }
 
 /* 2D: the tangent of a contact in the plane is t = z x n = (-n_y, n_x), so the spring is
