@@ -363,6 +363,10 @@ static size_t partner_bytes(const gr_sim *sim)
 #define GR_PF_AHEAD 32
 #define GR_PF_SPAN 8
 #define GR_PF_MIN_BYTES (8u << 20)
+/* 3D pairs read more of each partner (12 doubles, not 8) and keep 32 bytes of history each
+ * for 4-5 pairs a grain: on the 3D peer column prefetching gained 4.2 % at 23 000 grains
+ * (2.1 MB of partner arrays), broke even at 11 700 (1.1 MB) and lost 2.7 % at 5 900 */
+#define GR_PF_MIN_BYTES_3D (3u << 19)
 
 __attribute__((always_inline)) static inline int
 scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_diag *d,
@@ -426,7 +430,7 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
                        gr_diag *d)
 {
     bb->wall = -1;
-    bool pf = sim->p.n * partner_bytes(sim) > GR_PF_MIN_BYTES;
+    bool pf = sim->p.n * partner_bytes(sim) > (sim->dim == 3 ? GR_PF_MIN_BYTES_3D : GR_PF_MIN_BYTES);
     if (sim->dim == 3)
         return pf ? scan_rows(sim, bb, r0, r1, o, d, true, true)
                   : scan_rows(sim, bb, r0, r1, o, d, true, false);
