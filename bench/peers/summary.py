@@ -33,6 +33,16 @@ def summarise(rows, n):
                 spread=(max(r["wall"] for r in timed) - min(r["wall"] for r in timed)) / wall)
 
 
+def round_ratios(mine, theirs):
+    """Per round K: (their runK cpu - their set-up cpu) / (mine likewise), the throughput
+    ratio within one round, which load that comes and goes between rounds moves less."""
+    def per_round(rows):
+        setup = next((r["cpu"] for r in rows if r["tag"] == "setup"), 0.0)
+        return {r["tag"]: r["cpu"] - setup for r in rows if r["tag"].startswith("run")}
+    a, b = per_round(mine), per_round(theirs)
+    return [b[t] / a[t] for t in sorted(a, key=lambda t: int(t[3:])) if t in b and a[t] > 0]
+
+
 def main():
     path, n = sys.argv[1], int(sys.argv[2])
     rows = {}
@@ -63,6 +73,10 @@ def main():
                       "particle %.2fx" % (me, peer, g["r_wall"] / p["r_wall"],
                                           g["r_loop"] / p["r_loop"], g["r_cpu"] / p["r_cpu"],
                                           g["bpp"] / p["bpp"]))
+                pr = round_ratios(rows[me], rows[peer])
+                if pr:
+                    print("%s/%-8s cpu throughput round by round: median %.3fx (%s)" % (
+                        me, peer, statistics.median(pr), " ".join("%.3f" % x for x in pr)))
 
 
 if __name__ == "__main__":

@@ -108,20 +108,19 @@ static void run_2d(const model *m, gr_contact_batch *b)
     }
 }
 
-static void run_3d(const model *m, gr_contact_batch *b)
+/* 3D. The arrays come in as restrict parameters: as restrict locals GCC still wanted 30
+ * run-time alias checks (three outputs against ten inputs), over its limit of 10, and left
+ * the loop scalar; the same operations vectorised give the same bits (sqrt and division are
+ * exact in both forms) */
+static void roll_3d(size_t n, double mu, double inv_dt, double no_cap,
+                    const double *restrict wx, const double *restrict wy,
+                    const double *restrict wz, const double *restrict nx,
+                    const double *restrict ny, const double *restrict nz,
+                    const double *restrict fn, const double *restrict r,
+                    const double *restrict ie, const int32_t *restrict zi,
+                    const int32_t *restrict zj, double *restrict mx, double *restrict my,
+                    double *restrict mz)
 {
-    const size_t n = b->n;
-    const double mu = m->mu_r, inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
-    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
-    const double no_cap = m->clamp ? 0.0 : INFINITY;
-    const double *restrict wx = b->wr[0], *restrict wy = b->wr[1], *restrict wz = b->wr[2];
-    const double *restrict nx = b->nrm[0], *restrict ny = b->nrm[1], *restrict nz = b->nrm[2];
-    const double *restrict fn = b->fn;
-    const double *restrict r = b->reff;
-    const double *restrict ie = b->ieff;
-    const int32_t *restrict zi = b->zi, *restrict zj = b->zj;
-    double *restrict mx = b->mr[0], *restrict my = b->mr[1], *restrict mz = b->mr[2];
-
     for (size_t k = 0; k < n; k++) {
         const double wn = wx[k] * nx[k] + wy[k] * ny[k] + wz[k] * nz[k];
         const double rx = wx[k] - wn * nx[k], ry = wy[k] - wn * ny[k], rz = wz[k] - wn * nz[k];
@@ -140,6 +139,16 @@ static void run_3d(const model *m, gr_contact_batch *b)
         my[k] = -s * ry;
         mz[k] = -s * rz;
     }
+}
+
+static void run_3d(const model *m, gr_contact_batch *b)
+{
+    const double inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
+    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
+    const double no_cap = m->clamp ? 0.0 : INFINITY;
+    roll_3d(b->n, m->mu_r, inv_dt, no_cap, b->wr[0], b->wr[1], b->wr[2], b->nrm[0],
+            b->nrm[1], b->nrm[2], b->fn, b->reff, b->ieff, b->zi, b->zj, b->mr[0], b->mr[1],
+            b->mr[2]);
 }
 
 static int compute(void *self, gr_contact_batch *b, gr_diag *d)
