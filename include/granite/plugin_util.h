@@ -51,6 +51,20 @@ extern "C" {
 #define GR_PRINTF_LIKE(fmt, args)
 #endif
 
+/* GR_SIMD_CLONES before a function with a batch loop that vectorises: GCC compiles it
+ * for AVX-512, AVX2 and the baseline, and the loader picks the widest the CPU has (an
+ * ifunc), so a generic x86-64 build runs the loop 8 or 4 doubles at a time where it can.
+ * The operations per element are the same in every copy (no FMA: ISO C mode does not
+ * contract a * b + c; sqrt and division are exact), so the bits do not depend on the CPU.
+ * Empty elsewhere (other compilers and CPUs, or a build already for AVX2). The function
+ * cannot be inlined into its callers: put it on a loop's function, not in one. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
+    !defined(__AVX2__) && !defined(GR_NO_SIMD_CLONES)
+#define GR_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define GR_SIMD_CLONES
+#endif
+
 /* ---- descriptors ----------------------------------------------------------------------- */
 
 /* Defines the file's one export, gr_plugin_query, over the descriptors listed (pointers,

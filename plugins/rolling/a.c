@@ -112,7 +112,7 @@ static void run_2d(const model *m, gr_contact_batch *b)
  * run-time alias checks (three outputs against ten inputs), over its limit of 10, and left
  * the loop scalar; the same operations vectorised give the same bits (sqrt and division are
  * exact in both forms) */
-static void roll_3d(size_t n, double mu, double inv_dt, double no_cap,
+GR_SIMD_CLONES static void roll_3d(size_t n, double mu, double inv_dt, double no_cap,
                     const double *restrict wx, const double *restrict wy,
                     const double *restrict wz, const double *restrict nx,
                     const double *restrict ny, const double *restrict nz,

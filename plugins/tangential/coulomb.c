@@ -211,7 +211,7 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
  * SSE2). Each contact gets the operations of keep_force_on_loading and slide in their
  * order, so the bits are theirs. This loop is the one with a dashpot; compute3_nodash
  * below the one without. */
-static void compute3_dash(size_t n, double g8, double mu, double gt, double dt,
+GR_SIMD_CLONES static void compute3_dash(size_t n, double g8, double mu, double gt, double dt,
                           const double *restrict reff, const double *restrict delta,
                           const double *restrict fn, const double *restrict n0,
                           const double *restrict n1, const double *restrict n2,
@@ -266,7 +266,7 @@ static void compute3_dash(size_t n, double g8, double mu, double gt, double dt,
  * cent of the contacts slide (docs/performance.md). */
 #define C3_BLOCK 256
 
-static void compute3_stick(size_t n, double g8, double mu, double dt,
+GR_SIMD_CLONES static void compute3_stick(size_t n, double g8, double mu, double dt,
                            const double *restrict reff, const double *restrict delta,
                            const double *restrict fn, const double *restrict n0,
                            const double *restrict n1, const double *restrict n2,
@@ -309,7 +309,7 @@ static void compute3_stick(size_t n, double g8, double mu, double dt,
     }
 }
 
-static void compute3_scale(size_t n, double gt, const double *restrict v0,
+GR_SIMD_CLONES static void compute3_scale(size_t n, double gt, const double *restrict v0,
                            const double *restrict v1, const double *restrict v2,
                            double *restrict f0, double *restrict f1, double *restrict f2,
                            double *restrict st, const double *restrict scale)

@@ -8,6 +8,17 @@
 #include <stdbool.h>
 #include <stdio.h>
 
+/* the hot batch loops compiled for AVX-512, AVX2 and the baseline, picked at load time;
+ * the same as <granite/plugin_util.h>'s, which the engine does not include */
+#ifndef GR_SIMD_CLONES
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
+    !defined(__AVX2__) && !defined(GR_NO_SIMD_CLONES)
+#define GR_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define GR_SIMD_CLONES
+#endif
+#endif
+
 #define GR_BATCH 256
 
 /* c = a x b */

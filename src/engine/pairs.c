@@ -268,7 +268,7 @@ __attribute__((always_inline)) static inline void geom3(const gr_particles *p,
     }
 }
 
-static void geom3_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
+GR_SIMD_CLONES static void geom3_any(const gr_sim *sim, gr_batch_buf *bb, size_t n)
 {
     const gr_particles *p = &sim->p;
     uint32_t needs = sim->chain.needs;
