@@ -57,6 +57,20 @@ static int create(const gr_params *p, void **self, gr_diag *d)
     return GR_OK;
 }
 
+/* One material: pure arithmetic in its own function with restrict parameters, so GCC
+ * vectorises it (the select on a table load below kept the shared loop scalar), and
+ * GR_SIMD_CLONES widens it; the same operations per contact as the loop below */
+GR_SIMD_CLONES static void hertz_one(size_t n, double e0, const double *restrict delta,
+                                     const double *restrict reff, double *restrict fn,
+                                     double *restrict kn)
+{
+    for (size_t k = 0; k < n; k++) {
+        double a = e0 * sqrt(reff[k] * delta[k]);
+        fn[k] = (4.0 / 3.0) * a * delta[k];
+        kn[k] = 2.0 * a;
+    }
+}
+
 static int compute(void *self, gr_contact_batch *b, gr_diag *d)
 {
     (void)d;
@@ -73,6 +87,10 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
     /* one material: no table lookup, so the loop is pure arithmetic */
     const int one = nm == 1;
     const double e0 = estar[0];
+    if (one) {
+        hertz_one(n, e0, delta, reff, fn, kn);
+        return GR_OK;
+    }
     for (size_t k = 0; k < n; k++) {
         /* a = E* sqrt(R* delta): F = (4/3) a delta and kn = 2 a share it */
         double es = one ? e0 : estar[mi[k] * nm + mj[k]];
