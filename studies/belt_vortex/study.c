@@ -424,6 +424,7 @@ const gr_study gr_belt_vortex_study = {
 
 /* what the study writes into a run's folder (report.c, study.c; compare.c into DIR_B), so
  * a run that replaces another in its folder removes them: never a report of another run */
-const char *const gr_belt_vortex_files[] = {"tracks.csv", "report.md", "summary.csv", "fig3_layers_*.png",
+const char *const gr_belt_vortex_files[] = {"tracks.csv", "report.md", "summary.csv",
+                                            "fig3_layers_*.png",
                                             "fig4_trajectories.png", "fig5_stresses.png",
                                             "compare.md", NULL};
