@@ -70,10 +70,18 @@ def test_paraview_script_renders(short_run, tmp_path):
     import subprocess
     if not (shutil.which("pvbatch") and shutil.which("xvfb-run")):
         pytest.skip("pvbatch or xvfb-run not installed (paraview, python3-paraview, xvfb)")
+    import random
     png = tmp_path / "pv.png"
-    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "pvbatch",
-                        str(short_run / "open_in_paraview.py"), str(png)],
-                       capture_output=True, text=True, timeout=300)
+    # A loaded machine sometimes hands pvbatch an X server that is not ready ("bad X server
+    # connection", from Xvfb, not from the script); such a start is tried again, on another
+    # display number, up to three times. Any other failure fails at once.
+    for _ in range(3):
+        r = subprocess.run(["xvfb-run", "-n", str(random.randint(100, 30000)), "-s",
+                            "-screen 0 1280x1024x24", "pvbatch",
+                            str(short_run / "open_in_paraview.py"), str(png)],
+                           capture_output=True, text=True, timeout=300)
+        if "bad X server connection" not in r.stderr:
+            break
     if "No module named 'paraview'" in r.stderr:
         pytest.skip("ParaView's Python modules are not installed (python3-paraview)")
     assert r.returncode == 0 and png.exists() and png.stat().st_size > 10000, r.stderr[-3000:]
