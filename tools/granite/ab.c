@@ -261,19 +261,6 @@ void ab_sets(const ab_config *c, const ab_variant *v, const char **sets, int *n)
         sets[(*n)++] = v->sets[k];
 }
 
-int ab_mkdir_p(const char *dir)
-{
-    char buf[4096];
-    snprintf(buf, sizeof buf, "%s", dir);
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = 0;
-            mkdir(buf, 0777);
-            *p = '/';
-        }
-    return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
-}
-
 /* builds the run of variant v (NULL: the base scenario) to check it; prints the error */
 static int try_build(const ab_config *c, gr_registry *reg, const ab_variant *v,
                      gr_scenario **sc, gr_run **run)
@@ -479,7 +466,7 @@ int cmd_ab(int argc, char **argv)
         return EXIT_NOMEM;
     }
     rc = validate(&c, reg);
-    if (!rc && ab_mkdir_p(c.out_dir)) {
+    if (!rc && cli_mkdir_p(c.out_dir)) {
         fprintf(stderr, "granite ab: cannot create %s: %s\n", c.out_dir, strerror(errno));
         rc = EXIT_IO;
     }

@@ -77,7 +77,6 @@ typedef struct ab_result {
 
 /* ab.c */
 void ab_sets(const ab_config *c, const ab_variant *v, const char **sets, int *n);
-int ab_mkdir_p(const char *dir);
 
 /* ab_jobs.c: runs what is left of the comparison in c->jobs worker processes; fills res
  * [variant * seeds + seed] and packs[seed] (the shared packings' cost) from the result

@@ -95,10 +95,10 @@ static int make_dirs(const ab_config *c)
 {
     char dir[4200];
     snprintf(dir, sizeof dir, "%s/packings", c->out_dir);
-    int bad = ab_mkdir_p(dir);
+    int bad = cli_mkdir_p(dir);
     for (int v = 0; v < c->nv; v++) {
         snprintf(dir, sizeof dir, "%s/runs/%s", c->out_dir, c->v[v].name);
-        bad |= ab_mkdir_p(dir);
+        bad |= cli_mkdir_p(dir);
     }
     if (bad)
         fprintf(stderr, "granite ab: cannot create %s: %s\n", dir, strerror(errno));

@@ -29,6 +29,8 @@ void cli_report_problems(const gr_registry *reg);
  * one cannot be) */
 int cli_outdir_check(const char *cmd, const char *dir, int overwrite);
 int cli_outdir_clear(const char *dir);
+/* mkdir -p: 0, or -1 with errno when dir cannot be made */
+int cli_mkdir_p(const char *dir);
 int cmd_run(int argc, char **argv);
 int cmd_check(int argc, char **argv);
 int cmd_plugins(int argc, char **argv);

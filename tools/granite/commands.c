@@ -194,19 +194,6 @@ static void close_run(gr_registry *reg, gr_scenario *sc, gr_run *run)
 
 #define RUN_ARGS "run.args"
 
-static int mkdir_p(const char *dir)
-{
-    char buf[4096];
-    snprintf(buf, sizeof buf, "%s", dir);
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = 0;
-            mkdir(buf, 0777);
-            *p = '/';
-        }
-    return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
-}
-
 /* a whole small file (malloc'd, NUL-terminated), or NULL with errno set */
 static char *t_slurp(const char *path)
 {
@@ -241,7 +228,7 @@ static int write_run_args(const char *dir, const char *text)
     char path[4096], tmp[4200];
     snprintf(path, sizeof path, "%s/" RUN_ARGS, dir);
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = mkdir_p(dir) ? NULL : fopen(tmp, "w");
+    FILE *f = cli_mkdir_p(dir) ? NULL : fopen(tmp, "w");
     if (!f || fputs(text, f) < 0 || fclose(f) || rename(tmp, path)) {
         fprintf(stderr, "granite: error: cannot write %s: %s\n", path, strerror(errno));
         return EXIT_IO;

@@ -13,6 +13,7 @@
 #include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 /* what the library writes into DIR (src/io, src/scene, tools/granite) and its temporaries */
@@ -98,4 +99,17 @@ int cli_outdir_check(const char *cmd, const char *dir, int overwrite)
 int cli_outdir_clear(const char *dir)
 {
     return each_run_file(dir, remove_one) < 0 ? EXIT_IO : EXIT_OK;
+}
+
+int cli_mkdir_p(const char *dir)
+{
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", dir);
+    for (char *p = buf + 1; *p; p++)
+        if (*p == '/') {
+            *p = 0;
+            mkdir(buf, 0777);
+            *p = '/';
+        }
+    return mkdir(buf, 0777) == 0 || errno == EEXIST ? 0 : -1;
 }
