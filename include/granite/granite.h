@@ -224,7 +224,8 @@ typedef struct gr_run_options {
      * finishes the step, writes out_dir/checkpoint.ckpt and returns GR_ERR_INTERRUPTED */
     volatile sig_atomic_t *stop;
     /* the settled-packing cache's folder (stages with cache = true save their state there);
-     * NULL: no cache. cache_refresh: pack again even when a saved packing exists */
+     * NULL: no cache. cache_refresh: pack again even when a saved packing exists. The run
+     * keeps this pointer (and out_dir's) as it is: the string must outlive the run. */
     const char *cache_dir;
     int cache_refresh;
     /* the studies a scenario may name */

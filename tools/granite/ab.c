@@ -465,6 +465,7 @@ int cmd_ab(int argc, char **argv)
         fprintf(stderr, "granite ab: out of memory\n");
         return EXIT_NOMEM;
     }
+    snprintf(c.packings, sizeof c.packings, "%s/packings", c.out_dir);
     rc = validate(&c, reg);
     if (!rc && cli_mkdir_p(c.out_dir)) {
         fprintf(stderr, "granite ab: cannot create %s: %s\n", c.out_dir, strerror(errno));

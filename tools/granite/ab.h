@@ -35,6 +35,7 @@ typedef struct ab_variant {
 typedef struct ab_config {
     /* the command line */
     const char *scenario, *out_dir;
+    char packings[4200];         /* out_dir/packings: the runs keep pointing at it */
     const char *common[AB_MAX_SETS];   /* --set: every variant, the packing too */
     int ncommon;
     ab_variant v[AB_MAX_VARIANTS];

@@ -498,19 +498,12 @@ static FILE *open_log(const char *result_path)
     return f ? f : stderr;
 }
 
-static void packings_dir(const ab_config *c, char *buf, size_t n)
-{
-    snprintf(buf, n, "%s/packings", c->out_dir);
-}
-
 /* the base scenario of replicate `seed` up to the end of its packing stage: made, or found
  * in DIR/packings */
 static int pack(const ab_config *c, gr_registry *reg, int seed, FILE *log, gr_scenario **sc,
                 gr_run **run, gr_diag *d)
 {
-    char cache[4200];
-    packings_dir(c, cache, sizeof cache);
-    int rc = build(c, reg, NULL, seed, cache, log, sc, run, d);
+    int rc = build(c, reg, NULL, seed, c->packings, log, sc, run, d);
     return rc ? rc : gr_run_execute_until(*run, c->packing_stage + 1, d);
 }
 
@@ -541,11 +534,9 @@ int ab_job_pack(const ab_config *c, gr_registry *reg, int seed, const char *mark
 static int start_run(const ab_config *c, gr_registry *reg, const ab_variant *v, int seed,
                      FILE *log, gr_scenario **sc, gr_run **run, ab_rec **rec, gr_diag *d)
 {
-    char cache[4200];
-    packings_dir(c, cache, sizeof cache);
     int shared = !v->own_packing && c->packing_stage >= 0;
-    int rc = build(c, reg, v, seed, shared || c->packing_stage < 0 ? NULL : cache, log, sc, run,
-                   d);
+    int rc = build(c, reg, v, seed, shared || c->packing_stage < 0 ? NULL : c->packings, log,
+                   sc, run, d);
     ab_rec *r = rc ? NULL : calloc(1, sizeof *r);
     if (!rc && !r)
         rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
