@@ -2,13 +2,15 @@
 """Side-by-side table of the belt-vortex report's numbers: fast-preset runs on several
 seeds against one paper-stiffness run (bench/accuracy/full_scene.sh prints it).
 
-  full_scene.py --paper DIR FAST_DIR...
+  full_scene.py [--paper DIR] FAST_DIR...
 
 Each DIR holds a finished run's summary.csv (and DIR.time: user, system, wall seconds).
 Fast: the mean over the seeds and its 95 % Student interval between seeds (the flow's
 variation between packings, the honest error bar of a chaotic flow). Paper: its time mean
 and the batch-mean interval within the run (a single packing, so it does not hold the
 between-packing variation). The difference is flagged where it exceeds the fast interval.
+Without --paper (or while the paper run has no summary.csv) the table shows each fast run's
+own time mean with its batch-mean interval beside the mean between seeds.
 """
 import argparse
 import csv
@@ -60,15 +62,39 @@ def fmt(m, h):
     return f"{m:.4g} +- {h:.2g}" if math.isfinite(h) else f"{m:.4g} (no interval)"
 
 
+def own(row):
+    h = float(row["half_95"]) if row["half_95"] else math.nan
+    return fmt(float(row["mean"]), h)
+
+
+def fast_only(fast, names):
+    print(f"fast preset: {len(fast)} seeds ({', '.join(names)}); no finished paper run")
+    print("| quantity | " + " | ".join(f"{n} (95 % batch means)" for n in names) +
+          " | mean +- 95 % between seeds |")
+    print("|---|" + "---|" * (len(names) + 1))
+    for q in ORDER:
+        if not all(q in f for f in fast):
+            continue
+        m, h = between([float(f[q]["mean"]) for f in fast])
+        print(f"| {q} ({fast[0][q]['unit']}) | " + " | ".join(own(f[q]) for f in fast) +
+              f" | {fmt(m, h)} |")
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--paper", required=True)
+    ap.add_argument("--paper")
     ap.add_argument("fast", nargs="+")
     a = ap.parse_args()
     fast = [summary(d) for d in a.fast]
+    names = [os.path.basename(d.rstrip("/")) for d in a.fast]
+    fc = [cost(d) for d in a.fast]
+    fcpu = sorted(c[0] for c in fc)
+    if not a.paper or not os.path.exists(os.path.join(a.paper, "summary.csv")):
+        fast_only(fast, names)
+        print(f"\ncost: fast median {fcpu[len(fcpu) // 2]:.0f} CPU s per run")
+        return
     paper = summary(a.paper)
-    print(f"fast preset: {len(fast)} seeds ({', '.join(os.path.basename(d) for d in a.fast)});"
-          f" paper: {a.paper}")
+    print(f"fast preset: {len(fast)} seeds ({', '.join(names)}); paper: {a.paper}")
     print("| quantity | fast (mean +- 95 % between seeds) | paper (mean +- 95 % batch means) |"
           " paper - fast | beyond the fast interval |")
     print("|---|---|---|---|---|")
@@ -82,9 +108,7 @@ def main():
         d = pm - fm
         flag = "-" if not math.isfinite(fh) else ("yes" if abs(d) > fh else "no")
         print(f"| {q} ({paper[q]['unit']}) | {fmt(fm, fh)} | {fmt(pm, ph)} | {d:+.3g} | {flag} |")
-    fc = [cost(d) for d in a.fast]
     pc = cost(a.paper)
-    fcpu = sorted(c[0] for c in fc)
     print(f"\ncost: fast median {fcpu[len(fcpu) // 2]:.0f} CPU s per run; paper {pc[0]:.0f} CPU s"
           f" ({pc[1] / 3600:.2f} h wall)")
 

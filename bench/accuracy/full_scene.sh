@@ -44,5 +44,7 @@ if [ -z "$PAPER_DIR" ]; then
   echo "full_scene.sh: paper preset (E = 10 GPa), seed 2015: hours" >&2
   run_one "$paper" "$@" --preset paper
 fi
-/usr/bin/python3 "$here/full_scene.py" --paper "$paper" "$out"/fast_*
+# without a finished paper run the table shows the fast runs alone
+if [ -f "$paper/summary.csv" ]; then set -- --paper "$paper"; else set --; fi
+/usr/bin/python3 "$here/full_scene.py" "$@" "$out"/fast_*
 echo "commit $(git -C "$root" rev-parse --short HEAD); load average $(cut -d' ' -f1-3 /proc/loadavg)"
