@@ -398,11 +398,13 @@ int gr_run_record_accept(void *ctx, const unsigned char *rec, size_t n, gr_diag 
 /* after the state is loaded: each observer's saved state back to it */
 int gr_run_record_restore(gr_run *run, const unsigned char *rec, size_t n, gr_diag *d)
 {
+    if (!rec)   /* a checkpoint without a run record: nothing to give back */
+        return GR_OK;
     const unsigned char *p = rec, *data, *end = rec + n;
     const char *name = NULL;
     char tag[5];
     size_t len;
-    while (rec && next_section(&p, end, tag, &data, &len)) {
+    while (next_section(&p, end, tag, &data, &len)) {
         if (!strcmp(tag, "OBSN"))
             name = len && data[len - 1] == 0 ? (const char *)data : NULL;
         if (strcmp(tag, "OBSV") || !name)
