@@ -46,5 +46,5 @@ if [ -z "$PAPER_DIR" ]; then
 fi
 # without a finished paper run the table shows the fast runs alone
 if [ -f "$paper/summary.csv" ]; then set -- --paper "$paper"; else set --; fi
-/usr/bin/python3 "$here/full_scene.py" "$@" "$out"/fast_*
+/usr/bin/python3 "$here/full_scene.py" "$@" "$out"/fast_*/   # the folders, not their .time files
 echo "commit $(git -C "$root" rev-parse --short HEAD); load average $(cut -d' ' -f1-3 /proc/loadavg)"
