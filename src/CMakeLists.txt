@@ -6,7 +6,7 @@ set(GR_LIB_SOURCES
   engine/chain.c engine/diag.c engine/guards.c engine/initial.c engine/neighbor.c engine/pairs.c
   engine/contacts.c engine/particles.c engine/sim.c engine/state.c engine/step.c engine/threads.c engine/walls.c
   host/chain.c host/instance.c host/params.c host/registry.c
-  io/cache.c io/checkpoint.c io/paraview.c io/vtk.c io/walls_csv.c
+  io/cache.c io/checkpoint.c io/files.c io/paraview.c io/vtk.c io/walls_csv.c
   observe/flow.c observe/heap.c observe/paired.c observe/series.c observe/window.c
   scene/build.c scene/cache.c scene/generate.c scene/identity.c scene/keys.c scene/lookup.c
   scene/run.c scene/scenario.c scene/stages.c scene/text.c)

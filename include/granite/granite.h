@@ -294,6 +294,9 @@ GR_API int gr_run_observe(gr_run *run, const gr_observer *ops, void *self, gr_di
 GR_API const gr_scenario *gr_run_scenario(const gr_run *run);
 GR_API const char *gr_run_title(const gr_run *run);      /* the scenario's title or path */
 GR_API const char *gr_run_out_dir(const gr_run *run);    /* NULL: no files */
+/* the files (fnmatch patterns, NULL-terminated) a run writes into its output folder, with
+ * their temporaries; a study lists its own (gr_belt_vortex_files) */
+GR_API const char *const *gr_run_output_files(void);
 GR_API FILE *gr_run_log(const gr_run *run);
 GR_API int gr_run_stage_count(const gr_run *run);
 GR_API const char *gr_run_stage_name(const gr_run *run, int k);

@@ -16,25 +16,27 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* what the library writes into DIR (src/io, src/scene, tools/granite) and its temporaries */
-static const char *const run_files[] = {
-    "run.args", "run.args.tmp", "walls.csv", "walls.json", "walls.vtp", "walls.vtp.tmp",
-    "open_in_paraview.py", "particles.pvd", "particles.pvd.tmp", "particles_[0-9]*.vtp",
-    "particles_[0-9]*.vtp.tmp", "contacts.pvd", "contacts.pvd.tmp", "contacts_[0-9]*.vtp",
-    "contacts_[0-9]*.vtp.tmp", "checkpoint.ckpt", "checkpoint.ckpt.tmp*", NULL};
+/* what granite run writes into DIR itself; the library's files are gr_run_output_files() */
+static const char *const cli_files[] = {"run.args", "run.args.tmp", NULL};
 
 /* the studies' files, each list NULL-terminated */
 static const char *const *const study_files[] = {gr_belt_vortex_files};
 
+static bool matches(const char *const *patterns, const char *name)
+{
+    for (int k = 0; patterns[k]; k++)
+        if (!fnmatch(patterns[k], name, 0))
+            return true;
+    return false;
+}
+
 static bool known(const char *name)
 {
-    for (int k = 0; run_files[k]; k++)
-        if (!fnmatch(run_files[k], name, 0))
-            return true;
+    if (matches(cli_files, name) || matches(gr_run_output_files(), name))
+        return true;
     for (size_t s = 0; s < sizeof study_files / sizeof *study_files; s++)
-        for (int k = 0; study_files[s][k]; k++)
-            if (!fnmatch(study_files[s][k], name, 0))
-                return true;
+        if (matches(study_files[s], name))
+            return true;
     return false;
 }
 
