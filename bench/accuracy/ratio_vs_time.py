@@ -19,7 +19,10 @@ import subprocess
 import sys
 
 import numpy as np
-from scipy import stats   # Debian: python3-scipy
+try:
+    from scipy import stats
+except ImportError:
+    sys.exit("ratio_vs_time.py: needs scipy (apt install python3-scipy)")
 
 def t95(dof):
     """Student's t at 97.5 % for dof degrees of freedom"""
