@@ -2,8 +2,9 @@
 # Whether two granite builds step the 3D column to the same bits: the lowest 17 % of
 # packing3d.csv.gz (3980 spheres) on granite_column.cfg's belt floor for 5000 steps, in three
 # variants (the deck; coulomb with a tangential dashpot, gamma_t = 1e-4; two threads), and
-# the final checkpoints compared byte for byte. Prints one line a variant and exits 1 if any
-# differ.
+# the final checkpoints' simulation state compared byte for byte (the run record at their end
+# is left out: it names each build's plugin paths, docs/stability.md). Prints one line a
+# variant and exits 1 if any differ.
 #
 #   bench/peers/bits3d.sh BUILD_A/granite BUILD_B/granite
 #
@@ -16,6 +17,13 @@ work=$(mktemp -d /tmp/granite-bits3d.XXXXXX)
 gzip -dc "$here/packing3d.csv.gz" > "$work/p.csv"
 python3 "$here/make_packing3d.py" "$work/p.csv" "$work/scene" --cut 0.17 >/dev/null
 differ=0
+# a checkpoint without its run record: [...][record][record length u64][checksum u64]
+state_of() {
+    python3 -c 'import struct,sys
+b=open(sys.argv[1],"rb").read()
+rn=struct.unpack("<Q",b[-16:-8])[0]
+sys.stdout.buffer.write(b[:len(b)-16-rn])' "$1"
+}
 variant() {
     local name=$1
     shift
@@ -27,7 +35,7 @@ variant() {
             --set output.checkpoint_every=0.05 "$@" -o "$work/$name.$bin" > "$work/$name.$bin.log" 2>&1 ||
             { echo "bits3d: $name: $exe failed, log $work/$name.$bin.log" >&2; exit 1; }
     done
-    if cmp -s "$work/$name.a/checkpoint.ckpt" "$work/$name.b/checkpoint.ckpt"; then
+    if cmp -s <(state_of "$work/$name.a/checkpoint.ckpt") <(state_of "$work/$name.b/checkpoint.ckpt"); then
         echo "bits3d: $name: checkpoints identical"
     else
         echo "bits3d: $name: checkpoints DIFFER"

@@ -82,6 +82,11 @@ typedef struct gr_wall {
     uint64_t *keys;
     unsigned char *hist;
     size_t nkeys, capkeys;
+    /* the list before, kept to be filled next step (no allocation a step): room for
+     * spare_cap contacts of spare_S bytes of history */
+    uint64_t *spare_keys;
+    unsigned char *spare_hist;
+    size_t spare_cap, spare_S;
     gr_wall_stats stats;
     double floor_level;
     long escaped;              /* particles deleted after escaping through it, whole run */

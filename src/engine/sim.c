@@ -169,6 +169,8 @@ void gr_sim_destroy(gr_sim *sim)
         free(w->name);
         free(w->keys);
         free(w->hist);
+        free(w->spare_keys);
+        free(w->spare_hist);
         gr_wall_candidates_free(w);
     }
     free(sim->walls);

@@ -16,6 +16,7 @@ typedef struct emit_ctx {
     const int32_t *map;    /* view index -> particle index; NULL when the view is all */
     size_t nview;
     size_t used;           /* entries in the batch */
+    size_t cur;            /* where the last lookup in the old list ended (old_history) */
     uint64_t *nkeys;       /* this step's contacts */
     unsigned char *nhist;
     size_t nn, ncap;
@@ -25,17 +26,41 @@ typedef struct emit_ctx {
     double *const *f, *const *t;   /* where the particles' forces and torques go */
 } emit_ctx;
 
-static unsigned char *old_history(const gr_wall *w, uint64_t key, size_t S)
+/* the first of the n sorted keys that is not below key */
+static size_t lower_bound(const uint64_t *keys, size_t n, uint64_t key)
 {
-    size_t lo = 0, hi = w->nkeys;
-    while (lo < hi) {
-        size_t mid = (lo + hi) / 2;
-        if (w->keys[mid] < key)
-            lo = mid + 1;
-        else
-            hi = mid;
+    size_t lo = 0;
+    while (n > 0) {
+        size_t half = n / 2;
+        bool below = keys[lo + half] < key;
+        lo = below ? lo + half + 1 : lo;
+        n = below ? n - half - 1 : half;
     }
-    return lo < w->nkeys && w->keys[lo] == key ? w->hist + lo * S : NULL;
+    return lo;
+}
+
+/* Where key's history of the last step lies, or NULL. The list is sorted by key, and the
+ * contacts of a step arrive mostly in the order of the last step's, so the search starts
+ * where the one before ended (*cur) and looks a few entries on before it bisects the list
+ * (a bisection a contact was a third of the wall pass on the 3D column). */
+static unsigned char *old_history(const gr_wall *w, uint64_t key, size_t S, size_t *cur)
+{
+    const uint64_t *keys = w->keys;
+    size_t n = w->nkeys, k = *cur, end = k + 4 < n ? k + 4 : n;
+    if (k <= n && (k == 0 || keys[k - 1] < key)) {
+        while (k < end && keys[k] < key)
+            k++;
+        if (k == n || keys[k] >= key)
+            goto found;
+    }
+    k = lower_bound(keys, n, key);
+found:
+    if (k < n && keys[k] == key) {
+        *cur = k + 1;
+        return w->hist + k * S;
+    }
+    *cur = k;
+    return NULL;
 }
 
 static void note_hit(gr_sim *sim, int32_t i)
@@ -204,20 +229,37 @@ static int on_hit(void *ctx, const gr_wall_hit *h)
     }
     uint64_t key = gr_wall_key(c->sim->p.id[pi], h->elem);
     c->nkeys[c->nn] = key;
-    unsigned char *old = S ? old_history(c->w, key, S) : NULL;
-    if (S) {
-        if (old)
-            memcpy(c->nhist + c->nn * S, old, S);
-        else
-            memset(c->nhist + c->nn * S, 0, S);
+    unsigned char *old = S ? old_history(c->w, key, S, &c->cur) : NULL;
+    if (S) {   /* word by word, as the pair history (chain.c): S is a multiple of 8 */
+        unsigned char *dst = c->nhist + c->nn * S;
+        for (size_t b = 0; b < S; b += 8) {
+            uint64_t v = 0;
+            if (old)
+                memcpy(&v, old + b, 8);
+            memcpy(dst + b, &v, 8);
+        }
     }
     fill_wall(c, c->used, h, pi);
     c->bidx[c->used++] = c->nn++;
     return c->used == GR_BATCH ? flush(c) : GR_OK;
 }
 
-/* keys arrive in particle order, so the list is nearly always sorted already */
-static void sort_new(emit_ctx *c, size_t S)
+/* Sorts this step's list by key. Keys arrive in candidate (particle index) order, which is
+ * id order until a spatial sort moves particles in memory; then the insertion sort that
+ * suits a nearly sorted list would cost the square of the contacts, so a list with more
+ * than a few descents is sorted through a permutation instead. */
+typedef struct key_at {
+    uint64_t key;
+    size_t at;
+} key_at;
+
+static int key_at_cmp(const void *a, const void *b)
+{
+    uint64_t x = ((const key_at *)a)->key, y = ((const key_at *)b)->key;
+    return (x > y) - (x < y);
+}
+
+static void insertion_sort(emit_ctx *c, size_t S)
 {
     for (size_t k = 1; k < c->nn; k++) {
         if (c->nkeys[k - 1] <= c->nkeys[k])
@@ -236,6 +278,43 @@ static void sort_new(emit_ctx *c, size_t S)
         if (S)
             memcpy(c->nhist + m * S, tmp, S);
     }
+}
+
+/* the permutation sort; false when it finds no memory (the caller then sorts in place) */
+static bool permutation_sort(emit_ctx *c, size_t S)
+{
+    key_at *ka = malloc(c->nn * sizeof *ka);
+    unsigned char *h = malloc(c->nn * S + 1);
+    if (!ka || !h) {
+        free(ka);
+        free(h);
+        return false;
+    }
+    for (size_t k = 0; k < c->nn; k++)
+        ka[k] = (key_at){c->nkeys[k], k};
+    qsort(ka, c->nn, sizeof *ka, key_at_cmp);
+    for (size_t k = 0; k < c->nn; k++) {
+        c->nkeys[k] = ka[k].key;
+        if (S)
+            memcpy(h + k * S, c->nhist + ka[k].at * S, S);
+    }
+    if (S)
+        memcpy(c->nhist, h, c->nn * S);
+    free(ka);
+    free(h);
+    return true;
+}
+
+static void sort_new(emit_ctx *c, size_t S)
+{
+    size_t descents = 0;
+    for (size_t k = 1; k < c->nn; k++)
+        descents += c->nkeys[k - 1] > c->nkeys[k];
+    if (descents == 0)
+        return;
+    if (descents > 16 && permutation_sort(c, S))
+        return;
+    insertion_sort(c, S);
 }
 
 static void finish_stats(const gr_sim *sim, gr_wall *w)
@@ -428,6 +507,17 @@ int gr_walls_compute_into(gr_sim *sim, double *const f[3], double *const t[3], g
         w->stats.name = name;
         w->stats.escaped = w->escaped;
         emit_ctx c = {.sim = sim, .w = w, .widx = wi, .bidx = bidx, .d = d, .f = f, .t = t};
+        if (w->spare_S == S) {   /* last step's list before, as this step's room */
+            c.nkeys = w->spare_keys;
+            c.nhist = w->spare_hist;
+            c.ncap = w->spare_cap;
+        } else {
+            free(w->spare_keys);
+            free(w->spare_hist);
+        }
+        w->spare_keys = NULL;
+        w->spare_hist = NULL;
+        w->spare_cap = 0;
         sim->bb->wall = wi;
         gr_particle_view pv;
         int rc = wall_view(sim, w, &pv, &c, d);
@@ -442,8 +532,10 @@ int gr_walls_compute_into(gr_sim *sim, double *const f[3], double *const t[3], g
             return d->msg[0] ? rc : gr_diag_set(d, rc, "wall '%s': boundary failed", w->name);
         }
         sort_new(&c, S);
-        free(w->keys);
-        free(w->hist);
+        w->spare_keys = w->keys;
+        w->spare_hist = w->hist;
+        w->spare_cap = w->capkeys;
+        w->spare_S = S;
         w->keys = c.nkeys;
         w->hist = c.nhist;
         w->nkeys = c.nn;
