@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Physics cross-check of run.sh (CHECK=1): the same observables after the same steps.
 
-    check.py STEPS GRANITE_VTU LIGGGHTS_LOG LAMMPS_LOG
+    check.py STEPS GRANITE_VTP LIGGGHTS_LOG LAMMPS_LOG
 
 Translational and rotational kinetic energy (J) of all grains: granite's from its last
-particles_*.vtu (m = 4/3 pi r^3 rho, I = 2/5 m r^2, rho = 2500), the peers' from the last
+particles_*.vtp, written as ASCII (m = 4/3 pi r^3 rho, I = 2/5 m r^2, rho = 2500), the peers' from the last
 thermo row of their screen output (ke, c_rke)."""
 import math
 import re

@@ -3,7 +3,7 @@
 
     make_packing.py VTU|CSV[.gz] OUTDIR [--tiles K] [--half] [--density 2500]
 
-reads the Points and radius arrays of an ASCII particles_*.vtu written by `granite run`
+reads the Points and radius arrays of an ASCII particles_*.vtp (output.vtk_format = "ascii") written by `granite run`
 (or a packing.csv[.gz] this script wrote before) and writes into OUTDIR:
   packing.csv       x,y,r         granite's particles generator "file"
   data.lammps       atom_style sphere (id type diameter density x y z), 2D box
@@ -30,7 +30,7 @@ def read_array(text, name):
     m = re.search(r'<DataArray[^>]*Name="%s"[^>]*format="ascii">(.*?)</DataArray>' % name,
                   text, re.S)
     if not m:
-        sys.exit("make_packing: no ASCII DataArray '%s' in the VTU (output.vtk ascii?)" % name)
+        sys.exit("make_packing: no ASCII DataArray '%s' in the file (output.vtk_format = "ascii"?)" % name)
     return [float(v) for v in m.group(1).split()]
 
 

@@ -4,7 +4,7 @@
     make_packing3d.py VTU|CSV[.gz] OUTDIR [--tiles K] [--density 2500]
     make_packing3d.py --stats VTU|CSV[.gz]
 
-reads the Points and radius arrays of an ASCII particles_*.vtu written by `granite run` on
+reads the Points and radius arrays of an ASCII particles_*.vtp (output.vtk_format = "ascii") written by `granite run` on
 a 3D scene (or a packing3d.csv[.gz] this script wrote before) and writes into OUTDIR:
   packing.csv       x,y,z,r       granite's particles generator "file"
   data.lammps       atom_style sphere (id type diameter density x y z), 3D box

@@ -6,7 +6,7 @@
 #
 # 1. granite's packing stage of studies/belt_vortex/scenarios/belt_vortex.cfg (fast preset E = 1e7 Pa, ~12 min on
 #    2 busy cores; cached in GRANITE_CACHE_DIR afterwards), loading stage cut to 0 s;
-# 2. the last particles_*.vtu -> CSV (make_packing.py);
+# 2. the last particles_*.vtp -> CSV (make_packing.py);
 # 3. re-settled at E = 1e8, 1e9 and 1e10 Pa in turn (relax.cfg; each for at most 0.3, 0.3
 #    and 0.15 s, ending earlier once the kinetic energy per grain is below 2e-9 J, after
 #    0.01 s at least). Without this the 10 GPa
@@ -27,20 +27,22 @@ mkdir -p "$work"
 
 if [ -z "${PACK_VTU:-}" ]; then
     "$granite" run "$root/studies/belt_vortex/scenarios/belt_vortex.cfg" --set 'stages.[1].duration=0.0' \
-        --set output.figures=false --threads "$threads" --overwrite -o "$work/pack"
-    PACK_VTU=$(ls "$work"/pack/particles_*.vtu | sort | tail -1)
+        --set output.figures=false --set output.vtk_format=ascii --threads "$threads" \
+        --overwrite -o "$work/pack"
+    PACK_VTU=$(ls "$work"/pack/particles_*.vtp | sort | tail -1)
 fi
 echo "prepare.sh: packing from $PACK_VTU"
-case $PACK_VTU in *.vtu) python3 "$here/make_packing.py" --stats "$PACK_VTU" ;; esac
+case $PACK_VTU in *.vtp | *.vtu) python3 "$here/make_packing.py" --stats "$PACK_VTU" ;; esac
 python3 "$here/make_packing.py" --csv-only "$PACK_VTU" "$work/start" >/dev/null
 prev=$work/start/packing.csv
 for step in ${SCHEDULE:-1e8:0.3 1e9:0.3 1e10:0.15}; do
     e=${step%%:*}
     "$granite" run "$here/relax.cfg" --threads "$threads" --set "particles.[0].path=$prev" \
+        --set output.vtk_format=ascii \
         --set "materials.[0].E=$e" --set "stages.[0].duration=${step#*:}" --overwrite -o "$work/relax_$e" \
         > "$work/relax_$e.log" 2>&1 || { tail -5 "$work/relax_$e.log" >&2; exit 1; }
     grep '^granite: done' "$work/relax_$e.log" || true
-    vtu=$(ls "$work"/relax_$e/particles_*.vtu | sort | tail -1)
+    vtu=$(ls "$work"/relax_$e/particles_*.vtp | sort | tail -1)
     echo -n "prepare.sh: E = $e: "
     python3 "$here/make_packing.py" --stats "$vtu"
     python3 "$here/make_packing.py" --csv-only "$vtu" "$work/e_$e" >/dev/null

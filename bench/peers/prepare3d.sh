@@ -9,7 +9,7 @@
 #    0.1 x 0.1 x 0.55 m box, settled under gravity at E = 1e7 Pa with still walls until the
 #    kinetic energy per grain is below 1e-9 J (after 0.6 s at least; about 0.6 s, 17 600
 #    steps, 2 min of CPU on 2 threads);
-# 2. its last particles_*.vtu -> x,y,z,r (make_packing3d.py), gzipped.
+# 2. its last particles_*.vtp -> x,y,z,r (make_packing3d.py), gzipped.
 # The benchmark runs the same laws at E = 1e7 Pa, so no re-settling is needed (the 2D
 # scene's prepare.sh re-settles at 10 GPa). Environment: WORK=DIR (default a temporary
 # folder); THREADS (default 2).
@@ -22,9 +22,10 @@ work=${WORK:-$(mktemp -d /tmp/granite-peers-prepare3d.XXXXXX)}
 mkdir -p "$work"
 [ -x "$granite" ] || { echo "prepare3d.sh: no granite binary at $granite (build first)" >&2; exit 2; }
 "$granite" run "$here/column3d_pack.cfg" --threads "$threads" -o "$work/pack" \
+    --set output.vtk_format=ascii \
     > "$work/pack.log" 2>&1 || { tail -5 "$work/pack.log" >&2; exit 1; }
 grep '^granite: done' "$work/pack.log" || true
-vtu=$(ls "$work"/pack/particles_*.vtu | sort | tail -1)
+vtu=$(ls "$work"/pack/particles_*.vtp | sort | tail -1)
 echo -n "prepare3d.sh: "
 python3 "$here/make_packing3d.py" --stats "$vtu"
 python3 "$here/make_packing3d.py" --csv-only "$vtu" "$work/out" >/dev/null

@@ -146,8 +146,9 @@ if [ "${CHECK:-0}" = 1 ] && [ "$codes" = "granite liggghts lammps" ]; then
     dur=$(python3 -c "print(repr($steps * $dt))")
     "$granite" run "$here/$cfg" --quiet --threads "$threads" ${gargs[@]+"${gargs[@]}"} \
         --set "particles.[0].path=$work/scene/packing.csv" --set "stages.[0].duration=$dur" \
-        --set output.vtk=true --overwrite -o "$work/out_check" > "$work/granite_check.log" 2>&1 ||
+        --set output.vtk=true --set output.vtk_format=ascii --overwrite -o "$work/out_check" \
+        > "$work/granite_check.log" 2>&1 ||
         die "granite check run failed; log: $work/granite_check.log"
-    python3 "$here/check.py" "$steps" "$(ls "$work"/out_check/particles_*.vtu | sort | tail -1)" \
+    python3 "$here/check.py" "$steps" "$(ls "$work"/out_check/particles_*.vtp | sort | tail -1)" \
         "$work/liggghts_run$runs.log" "$work/lammps_run$runs.log"
 fi
