@@ -39,11 +39,11 @@ static int read_materials(const gr_scenario *sc, gr_sim_def *def, gr_diag *d)
         if (!rc && !config_setting_lookup_string(m, "name", &mt->name))
             rc = gr_diag_set(d, GR_ERR_INVALID, "%s: material needs a name", WHERE(m));
         if (!rc)
-            rc = gr_sc_number(sc, m, "density", 1e-300, 1e300, &mt->density, d);
+            rc = gr_sc_number(sc, m, "density", &mt->density, d);
         if (!rc)
-            rc = gr_sc_number(sc, m, "E", 1e-300, 1e300, &mt->young, d);
+            rc = gr_sc_number(sc, m, "E", &mt->young, d);
         if (!rc)
-            rc = gr_sc_number(sc, m, "nu", -1.0, 0.5, &mt->poisson, d);
+            rc = gr_sc_number(sc, m, "nu", &mt->poisson, d);
         if (rc)
             return rc;
     }
@@ -80,7 +80,7 @@ static int read_scene(gr_run *run, gr_sim_def *def, gr_diag *d)
     const config_setting_t *ms = config_lookup(cfg, "measure");
     rc = gr_sc_keys_of(sc, ms, "measure", "measure", d);
     if (!rc)
-        rc = gr_sc_number(sc, ms, "floor", -1e300, 1e300, &def->floor_level, d);
+        rc = gr_sc_number(sc, ms, "floor", &def->floor_level, d);
     if (!rc)
         rc = gr_sc_vector(sc, ms, "moment_point", def->dim, def->moment_point, d);
     if (!rc)
@@ -169,7 +169,7 @@ static int read_boundary(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
     double every = 100;
     int rc = gr_sc_keys_of(sc, b, "boundary", "boundary", d);
     if (!rc)
-        rc = gr_sc_number(sc, b, "check_every", 0, 1e12, &every, d);
+        rc = gr_sc_number(sc, b, "check_every", &every, d);
     if (rc)
         return rc;
     if (every != floor(every))
@@ -194,7 +194,7 @@ static int read_neighbor(const gr_scenario *sc, scene_parts *sp, gr_diag *d)
     const config_setting_t *nb = config_lookup(&sc->cfg, "neighbor");
     sp->skin = 0.5;   /* of the largest radius; see bench/ for the measurement */
     int rc = gr_sc_keys_of(sc, nb, "neighbor", "neighbor", d);
-    return rc ? rc : gr_sc_number(sc, nb, "skin", 1e-3, 100.0, &sp->skin, d);
+    return rc ? rc : gr_sc_number(sc, nb, "skin", &sp->skin, d);
 }
 
 static int read_time(gr_run *run, scene_parts *sp, gr_diag *d)
@@ -205,13 +205,13 @@ static int read_time(gr_run *run, scene_parts *sp, gr_diag *d)
     int rc = gr_sc_keys_of(sc, t, "time", "time", d);
     sp->frac = 0.2;
     if (!rc)
-        rc = gr_sc_number(sc, t, "fraction", 1e-6, 10.0, &sp->frac, d);
+        rc = gr_sc_number(sc, t, "fraction", &sp->frac, d);
     if (rc)
         return rc;
     const config_setting_t *st = t ? config_setting_get_member(t, "step") : NULL;
     sp->auto_step = true;
     if (st && config_setting_type(st) != CONFIG_TYPE_STRING) {
-        if ((rc = gr_sc_number(sc, t, "step", 1e-300, 1e300, &sp->tune.dt, d)))
+        if ((rc = gr_sc_number(sc, t, "step", &sp->tune.dt, d)))
             return rc;
         sp->auto_step = false;
     } else if (st && strcmp(config_setting_get_string(st), "auto") != 0) {
@@ -248,18 +248,18 @@ static int read_stage(const gr_scenario *sc, const config_setting_t *g, gr_stage
     if (!rc && !st->name)
         rc = gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     if (!rc)
-        rc = gr_sc_number(sc, g, "duration", 0, 1e300, &st->duration, d);
+        rc = gr_sc_number(sc, g, "duration", &st->duration, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "until_ke", 0, 1e300, &st->until_ke, d);
+        rc = gr_sc_number(sc, g, "until_ke", &st->until_ke, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "min_time", 0, 1e300, &st->min_time, d);
+        rc = gr_sc_number(sc, g, "min_time", &st->min_time, d);
     const config_setting_t *da = config_setting_get_member(g, "delete_above");
     st->has_delete_above = da != NULL;
     if (!rc)
-        rc = gr_sc_number(sc, g, "delete_above", -1e300, 1e300, &st->delete_above, d);
+        rc = gr_sc_number(sc, g, "delete_above", &st->delete_above, d);
     long long layers = 0;
     if (!rc)
-        rc = gr_sc_count(sc, g, "layers", 0, 1000, &layers, d);
+        rc = gr_sc_count(sc, g, "layers", &layers, d);
     st->layers = (int)layers;
     st->walls = config_setting_get_member(g, "walls");
     if (!rc)
@@ -286,7 +286,7 @@ static int read_stages(gr_run *run, gr_diag *d)
             return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
         /* an embedding program may step the engine itself; gr_run_execute refuses it */
         run->no_plan = !t || !config_setting_get_member(t, "duration");
-        return gr_sc_number(sc, t, "duration", 0, 1e300, &run->stages[0].duration, d);
+        return gr_sc_number(sc, t, "duration", &run->stages[0].duration, d);
     }
     for (int k = 0; k < n; k++) {
         run->nstages = k + 1;
@@ -309,15 +309,15 @@ static int read_guards(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
     int rc = gr_sc_keys_of(sc, g, "guards",
                         "guards", d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "check_every", 0, 1e12, &every, d);
+        rc = gr_sc_number(sc, g, "check_every", &every, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "max_overlap", 1e-6, 2.0, &t->max_overlap, d);
+        rc = gr_sc_number(sc, g, "max_overlap", &t->max_overlap, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "max_travel", 1e-6, 1e6, &t->max_travel, d);
+        rc = gr_sc_number(sc, g, "max_travel", &t->max_travel, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "max_ke_jump", 0, 1e300, &t->max_ke_jump, d);
+        rc = gr_sc_number(sc, g, "max_ke_jump", &t->max_ke_jump, d);
     if (!rc)
-        rc = gr_sc_number(sc, g, "ke_floor", 0, 1e300, &t->ke_floor, d);
+        rc = gr_sc_number(sc, g, "ke_floor", &t->ke_floor, d);
     if (rc)
         return rc;
     if (every != floor(every))
@@ -364,9 +364,9 @@ static int read_output(gr_run *run, gr_diag *d)
     int rc = gr_sc_keys_of(sc, o, "output",
                         "output", d);
     if (!rc)
-        rc = gr_sc_number(sc, o, "every", 0, 1e300, &every, d);
+        rc = gr_sc_number(sc, o, "every", &every, d);
     if (!rc)
-        rc = gr_sc_number(sc, o, "checkpoint_every", 0, 1e300, &run->ckpt_every, d);
+        rc = gr_sc_number(sc, o, "checkpoint_every", &run->ckpt_every, d);
     if (!rc)
         rc = gr_sc_bool(sc, o, "vtk", &run->vtk, d);
     if (!rc)
@@ -456,7 +456,7 @@ static int read_checks(const gr_scenario *sc, bool *on, gr_initial_limits *lim, 
     int rc = gr_sc_keys(sc, c, "initial,max_overlap", "checks", d);
     if (!rc)
         rc = gr_sc_bool(sc, c, "initial", on, d);
-    return rc ? rc : gr_sc_number(sc, c, "max_overlap", 0, 2.0, &lim->max_overlap, d);
+    return rc ? rc : gr_sc_number(sc, c, "max_overlap", &lim->max_overlap, d);
 }
 
 /* the initial state's verdict, with where each particle named came from */

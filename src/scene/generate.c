@@ -34,12 +34,14 @@ typedef struct gen {
 } gen;
 
 /* a whole number (count, seed, layer, attempts) checked on its true value, kept in a double;
- * *out unchanged when absent */
-static int whole(const gen_ctx *gc, const config_setting_t *g, const char *key, double lo,
-                 double hi, double *out, gr_diag *d)
+ * *out unchanged when absent. hi < 0: the key table's range, else [1, hi] (a count's limit
+ * depends on the generator) */
+static int whole(const gen_ctx *gc, const config_setting_t *g, const char *key, double hi,
+                 double *out, gr_diag *d)
 {
     long long v = 0;
-    int rc = gr_sc_count(gc->sc, g, key, lo, hi, &v, d);
+    int rc = hi < 0 ? gr_sc_count(gc->sc, g, key, &v, d)
+                    : gr_sc_count_in(gc->sc, g, key, 1, hi, &v, d);
     if (!rc && config_setting_get_member(g, key))
         *out = (double)v;
     return rc;
@@ -209,9 +211,9 @@ static int gen_random(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_
 {
     char where[600];
     double count = 0, attempts = 10000;   /* positions tried per particle */
-    int rc = whole(gc, g, "count", 1, 1e8, &count, d);
+    int rc = whole(gc, g, "count", 1e8, &count, d);
     if (!rc)
-        rc = whole(gc, g, "attempts", 1, 1e6, &attempts, d);
+        rc = whole(gc, g, "attempts", -1, &attempts, d);
     if (!rc)
         rc = check_fill(gc, g, ge, count, d);
     if (rc)
@@ -289,11 +291,11 @@ done:
 static int gen_lattice(const gen_ctx *gc, const config_setting_t *g, gen *ge, gr_diag *d)
 {
     double spacing = 2 * ge->rmax, count = 1e300, jitter = 0;
-    int rc = gr_sc_number(gc->sc, g, "spacing", 1e-300, 1e300, &spacing, d);
+    int rc = gr_sc_number(gc->sc, g, "spacing", &spacing, d);
     if (!rc)
-        rc = whole(gc, g, "count", 1, 1e9, &count, d);
+        rc = whole(gc, g, "count", -1, &count, d);
     if (!rc)
-        rc = gr_sc_number(gc->sc, g, "jitter", 0, 1, &jitter, d);
+        rc = gr_sc_number(gc->sc, g, "jitter", &jitter, d);
     if (rc)
         return rc;
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -514,9 +516,9 @@ static int gen_one(const gen_ctx *gc, const config_setting_t *g, int index, gr_d
     if (!rc)
         rc = gr_sc_material(gc->sc, g, gc->mats, gc->nmats, &ge.mat, d);
     if (!rc)
-        rc = whole(gc, g, "seed", 0, 4294967295.0, &ge.seed, d);
+        rc = whole(gc, g, "seed", -1, &ge.seed, d);
     if (!rc)
-        rc = whole(gc, g, "layer", 0, 1e6, &layer, d);
+        rc = whole(gc, g, "layer", -1, &layer, d);
     ge.layer = (int)layer;
     if (!rc)
         rc = gr_sc_vector(gc->sc, g, "velocity", gc->dim, ge.v, d);

@@ -152,6 +152,22 @@ static const key *find(const char *path, int *in_params)
     return NULL;
 }
 
+bool gr_sc_key_range(const config_setting_t *g, const char *name, double *lo, double *hi)
+{
+    char path[256];
+    path_of(g, path, sizeof path);
+    size_t l = strlen(path);
+    snprintf(path + l, sizeof path - l, "%s%s", l ? "." : "", name);
+    int in_params;
+    const key *k = find(path, &in_params);
+    if (!k)
+        return false;
+    bool ranged = k->lo <= k->hi;
+    *lo = ranged ? k->lo : -INFINITY;
+    *hi = ranged ? k->hi : INFINITY;
+    return true;
+}
+
 static const char *gr_sc_known(const char *group, char *buf, size_t n)
 {
     size_t gl = strlen(group);

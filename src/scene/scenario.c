@@ -325,8 +325,8 @@ int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *kno
     return GR_OK;
 }
 
-int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
-                 double hi, double *out, gr_diag *d)
+static int number_in(const gr_scenario *sc, const config_setting_t *g, const char *key,
+                     double lo, double hi, double *out, gr_diag *d)
 {
     char where[600];
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
@@ -344,8 +344,8 @@ int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *k
     return GR_OK;
 }
 
-int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
-                double hi, long long *out, gr_diag *d)
+int gr_sc_count_in(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                   double hi, long long *out, gr_diag *d)
 {
     char where[600];
     const config_setting_t *c = g ? config_setting_get_member(g, key) : NULL;
@@ -361,6 +361,33 @@ int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *ke
                            WHERE(c), key, lo, hi, x);
     *out = (long long)x;
     return GR_OK;
+}
+
+/* the range of key in group g from the key table; a key missing there is the builder's
+ * fault, not the scenario's */
+static int table_range(const config_setting_t *g, const char *key, double *lo, double *hi,
+                       gr_diag *d)
+{
+    if (gr_sc_key_range(g, key, lo, hi))
+        return GR_OK;
+    return gr_diag_set(d, GR_ERR_INVALID, "internal: scenario key '%s' is read but missing from the key "
+                       "table (src/scene/keys.c)", key);
+}
+
+int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key,
+                 double *out, gr_diag *d)
+{
+    double lo, hi;
+    int rc = g && config_setting_get_member(g, key) ? table_range(g, key, &lo, &hi, d) : GR_OK;
+    return rc || !g ? rc : number_in(sc, g, key, lo, hi, out, d);
+}
+
+int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key,
+                long long *out, gr_diag *d)
+{
+    double lo, hi;
+    int rc = g && config_setting_get_member(g, key) ? table_range(g, key, &lo, &hi, d) : GR_OK;
+    return rc || !g ? rc : gr_sc_count_in(sc, g, key, lo, hi, out, d);
 }
 
 int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *key, int n,

@@ -39,12 +39,18 @@ int gr_sc_keys(const gr_scenario *sc, const config_setting_t *g, const char *kno
 int gr_sc_keys_of(const gr_scenario *sc, const config_setting_t *g, const char *group,
                   const char *who, gr_diag *d);
 int gr_sc_check_types(const gr_scenario *sc, gr_diag *d);
-/* a number in group g under key, in [lo, hi]; *out unchanged when absent */
-int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
-                 double hi, double *out, gr_diag *d);
-/* a whole number (counts, steps, seeds) in [lo, hi], checked on its true value */
-int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
-                double hi, long long *out, gr_diag *d);
+/* a number in group g under key, in the range the key table (keys.c) gives that key;
+ * *out unchanged when absent */
+int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key,
+                 double *out, gr_diag *d);
+/* a whole number (counts, steps, seeds), checked on its true value, in the table's range */
+int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key,
+                long long *out, gr_diag *d);
+/* the same in [lo, hi]: a key whose range depends on where it is (a random generator's count) */
+int gr_sc_count_in(const gr_scenario *sc, const config_setting_t *g, const char *key, double lo,
+                   double hi, long long *out, gr_diag *d);
+/* keys.c: key's range under group g (-inf, inf when unranged); false: not a table key */
+bool gr_sc_key_range(const config_setting_t *g, const char *key, double *lo, double *hi);
 /* a list of exactly n numbers */
 int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *key, int n,
                  double *out, gr_diag *d);

@@ -233,6 +233,91 @@ static void wall_candidates_exact(void **st)
     state_free(&b);
 }
 
+/* Wall contacts looked up by key after a spatial sort: ROW discs of different radii side by
+ * side on a moving belt, too far apart ever to touch, listed in a shuffled order, so that the
+ * sort at the stage's start leaves index order unlike id order and the floor's contacts
+ * arrive out of key order every step (src/engine/walls.c sorts them through a permutation
+ * and bisects for each). A disc's motion then depends on its own floor contact and its
+ * tangential spring alone, so each disc must match, to the bit, the same disc run alone: a
+ * history lost or given to another disc would change its velocity. */
+#define ROW 9000   /* above the sort's threshold, GR_SORT_MIN */
+static const char *row_scene =
+    "dimension = 2;\ngravity = [0.0, -9.81];\n"
+    "materials = ( { name = \"glass\"; density = 2500.0; E = 1.0e7; nu = 0.25; } );\n"
+    "contact = { normal = { law = \"hertz\"; }; damping = { law = \"tsuji\"; e = 0.5; };\n"
+    "  tangential = { law = \"coulomb\"; mu = 0.5; }; };\n"
+    "walls = ( { name = \"floor\"; law = \"belt\"; point = [0.0, 0.0]; normal = [0.0, 1.0];\n"
+    "            speed = 0.05; } );\n"
+    "particles = ( { generator = \"file\"; path = \"%s\"; material = \"glass\"; } );\n"
+    "time = { step = 1.0e-5; duration = 0.004; };\n";
+
+static double row_radius(int k) { return 0.001 + 0.001 * (double)((k * 7919) % 1000) / 1000.0; }
+
+/* the scene with the discs ks[0..n) at x = 6 mm k, each sunk 2 % of its radius into the floor */
+static void row_run(t_sim *t, const char *name, const int *ks, int n)
+{
+    size_t cap = 80 * (size_t)n + 16;   /* three %.17g numbers a line */
+    char *csv = malloc(cap), *text = malloc(1024);
+    assert_non_null(csv);
+    assert_non_null(text);
+    size_t len = (size_t)snprintf(csv, cap, "x,y,r\n");
+    for (int q = 0; q < n; q++) {
+        double r = row_radius(ks[q]);
+        len += (size_t)snprintf(csv + len, cap - len, "%.17g,%.17g,%.17g\n", 0.006 * ks[q],
+                                0.98 * r, r);
+    }
+    snprintf(text, 1024, row_scene, t_write(name, csv));
+    t_sim_run(t, text);
+    free(csv);
+    free(text);
+}
+
+static void wall_history_after_sort(void **st)
+{
+    (void)st;
+    int *ks = malloc(ROW * sizeof *ks);
+    assert_non_null(ks);
+    for (int k = 0; k < ROW; k++)
+        ks[k] = k;
+    unsigned long long s = 12345;
+    for (int k = ROW - 1; k > 0; k--) {   /* Fisher-Yates with a fixed LCG */
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        int q = (int)((s >> 33) % (unsigned long long)(k + 1)), tmp = ks[k];
+        ks[k] = ks[q];
+        ks[q] = tmp;
+    }
+    t_sim all;
+    row_run(&all, "row_all.csv", ks, ROW);
+    const int32_t *id = gr_sim_ids(all.sim);
+    size_t moved = 0;   /* particles the sort moved: the test needs index order unlike id order */
+    for (size_t i = 0; i < ROW; i++)
+        moved += id[i] != (int32_t)i;
+    assert_true(moved > ROW / 2);
+    int checked = 0;
+    for (size_t i = 0; i < ROW; i += ROW / 7) {
+        int k = ks[id[i]];   /* the disc's place on the row */
+        t_sim one;
+        row_run(&one, "row_one.csv", &k, 1);
+        for (gr_field f = GR_FIELD_POSITION; f <= GR_FIELD_VELOCITY; f++)
+            for (int a = 0; a < 2; a++) {
+                double x = gr_sim_field(all.sim, f, a)[i], y = gr_sim_field(one.sim, f, a)[0];
+                if (memcmp(&x, &y, sizeof x))
+                    fail_msg("disc %d (id %d), field %d axis %d: %.17g in the row, %.17g alone",
+                             k, id[i], (int)f, a, x, y);
+            }
+        double wa = gr_sim_field(all.sim, GR_FIELD_OMEGA, 2)[i];
+        double wo = gr_sim_field(one.sim, GR_FIELD_OMEGA, 2)[0];
+        if (memcmp(&wa, &wo, sizeof wa) || wo == 0)   /* the belt set it spinning */
+            fail_msg("disc %d: spin %.17g in the row, %.17g alone", k, wa, wo);
+        t_sim_close(&one);
+        checked++;
+    }
+    print_message("%d of %d discs, %zu moved by the sort: each as alone, to the bit\n", checked,
+                  ROW, moved);
+    t_sim_close(&all);
+    free(ks);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -242,6 +327,7 @@ int main(void)
         cmocka_unit_test(three_d_threads),
         cmocka_unit_test(threads_after_removal),
         cmocka_unit_test(wall_candidates_exact),
+        cmocka_unit_test(wall_history_after_sort),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
