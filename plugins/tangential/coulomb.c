@@ -204,6 +204,31 @@ static inline void compute3(const coulomb *c, gr_contact_batch *b, int mindlin)
     }
 }
 
+/* Steps 0-3 of a 3D contact, shared by the two loops below (inlined, so each stays one
+ * vectorised loop): kt, the force kept as the overlap grows (keep_force_on_loading), the
+ * spring turned into the tangent plane with its length kept, and the step's increment.
+ * The spring goes to s, kt to the history's fourth double. */
+__attribute__((always_inline)) static inline double
+spring3(double g8, double dt, double reff, double delta, double *restrict st, double nx,
+        double ny, double nz, double vx, double vy, double vz, double s[3])
+{
+    double kt = g8 * sqrt(reff * delta), kp = st[3];
+    double load = ((kt > kp) & (kp > 0.0)) ? kp / (kt > 0.0 ? kt : 1.0) : 1.0;
+    double s0 = st[0] * load, s1 = st[1] * load, s2 = st[2] * load;
+    st[3] = kt;
+    double old2 = s0 * s0 + s1 * s1 + s2 * s2;
+    double sn = s0 * nx + s1 * ny + s2 * nz;
+    s0 -= sn * nx;
+    s1 -= sn * ny;
+    s2 -= sn * nz;
+    double new2 = s0 * s0 + s1 * s1 + s2 * s2;
+    double keep = sqrt(old2 / (new2 + DBL_MIN));
+    s[0] = s0 * keep + vx * dt;
+    s[1] = s1 * keep + vy * dt;
+    s[2] = s2 * keep + vz * dt;
+    return kt;
+}
+
 /* The common 3D case as its own loops, like compute2_fast: one material (g8 a constant),
  * Mindlin kt, coulomb the only slot with history (a literal stride of 4 doubles: s and the
  * last kt), only locals and restrict arrays, selects instead of branches, so GCC
@@ -220,24 +245,10 @@ GR_SIMD_CLONES static void compute3_dash(size_t n, double g8, double mu, double 
                           double *restrict f1, double *restrict f2, double *restrict st)
 {
     for (size_t k = 0; k < n; k++) {
-        double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[4 * k + 3];
-        /* step 0: the force kept as the overlap grows (keep_force_on_loading) */
-        double load = ((kt > kp) & (kp > 0.0)) ? kp / (kt > 0.0 ? kt : 1.0) : 1.0;
-        double s0 = st[4 * k] * load, s1 = st[4 * k + 1] * load, s2 = st[4 * k + 2] * load;
-        st[4 * k + 3] = kt;
-        double nx = n0[k], ny = n1[k], nz = n2[k], vx = v0[k], vy = v1[k], vz = v2[k];
-        /* step 1: into the tangent plane, length kept */
-        double old2 = s0 * s0 + s1 * s1 + s2 * s2;
-        double sn = s0 * nx + s1 * ny + s2 * nz;
-        s0 -= sn * nx;
-        s1 -= sn * ny;
-        s2 -= sn * nz;
-        double new2 = s0 * s0 + s1 * s1 + s2 * s2;
-        double keep = sqrt(old2 / (new2 + DBL_MIN));
-        /* steps 2-3 */
-        s0 = s0 * keep + vx * dt;
-        s1 = s1 * keep + vy * dt;
-        s2 = s2 * keep + vz * dt;
+        double vx = v0[k], vy = v1[k], vz = v2[k], sp[3];
+        double kt = spring3(g8, dt, reff[k], delta[k], st + 4 * k, n0[k], n1[k], n2[k], vx, vy,
+                            vz, sp);
+        double s0 = sp[0], s1 = sp[1], s2 = sp[2];
         double fx = -kt * s0 - gt * vx, fy = -kt * s1 - gt * vy, fz = -kt * s2 - gt * vz;
         /* step 4: onto the cone */
         double ff = fx * fx + fy * fy + fz * fz;
@@ -277,21 +288,10 @@ GR_SIMD_CLONES static void compute3_stick(size_t n, double g8, double mu, double
                            double *restrict maybe)
 {
     for (size_t k = 0; k < n; k++) {
-        double kt = g8 * sqrt(reff[k] * delta[k]), kp = st[4 * k + 3];
-        double load = ((kt > kp) & (kp > 0.0)) ? kp / (kt > 0.0 ? kt : 1.0) : 1.0;
-        double s0 = st[4 * k] * load, s1 = st[4 * k + 1] * load, s2 = st[4 * k + 2] * load;
-        st[4 * k + 3] = kt;
-        double nx = n0[k], ny = n1[k], nz = n2[k], vx = v0[k], vy = v1[k], vz = v2[k];
-        double old2 = s0 * s0 + s1 * s1 + s2 * s2;
-        double sn = s0 * nx + s1 * ny + s2 * nz;
-        s0 -= sn * nx;
-        s1 -= sn * ny;
-        s2 -= sn * nz;
-        double new2 = s0 * s0 + s1 * s1 + s2 * s2;
-        double keep = sqrt(old2 / (new2 + DBL_MIN));
-        s0 = s0 * keep + vx * dt;
-        s1 = s1 * keep + vy * dt;
-        s2 = s2 * keep + vz * dt;
+        double vx = v0[k], vy = v1[k], vz = v2[k], sp[3];
+        double kt = spring3(g8, dt, reff[k], delta[k], st + 4 * k, n0[k], n1[k], n2[k], vx, vy,
+                            vz, sp);
+        double s0 = sp[0], s1 = sp[1], s2 = sp[2];
         /* gt = 0: the dashpot term - 0 v kept for its bits (the sign of a zero force) */
         double fx = -kt * s0 - 0.0 * vx, fy = -kt * s1 - 0.0 * vy, fz = -kt * s2 - 0.0 * vz;
         double q = fx * fx + fy * fy + fz * fz + DBL_MIN, m = mu * fabs(fn[k]);
