@@ -39,10 +39,15 @@ def summary(d):
 
 
 def cost(d):
+    """CPU and wall seconds of a run, added over the pieces of a resumed one (a line each)"""
     try:
+        cpu = wall = 0.0
         with open(d.rstrip("/") + ".time") as f:
-            u, s, e = (float(v) for v in f.read().split()[:3])
-        return u + s, e
+            lines = [ln.split() for ln in f if ln.strip() and not ln.startswith("Command")]
+        for u, s, e in (ln[:3] for ln in lines):
+            cpu += float(u) + float(s)
+            wall += float(e)
+        return (cpu, wall) if lines else (math.nan, math.nan)
     except (OSError, ValueError):
         return math.nan, math.nan
 

@@ -9,7 +9,10 @@
 # Environment: SEEDS (3), LOADING (loading-stage duration, s; default the scenario's),
 # OUT (build/bench-full-scene), THREADS (1), PAPER_DIR (reuse a finished paper run's
 # folder instead of running it: the paper run takes hours on 2 cores), BUILD (build).
-# Finished runs (a summary.csv in their folder) are not run again, so the script resumes.
+# Finished runs (a summary.csv in their folder) are not run again, and an unfinished one (a
+# checkpoint but no summary.csv: stopped, killed, the session over) is resumed from its
+# checkpoint with `granite run --resume`, so the script can be started again at any time;
+# each piece's CPU and wall seconds go on a line of DIR.time, which full_scene.py adds up.
 set -e
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -23,12 +26,19 @@ mkdir -p "$out"
 set --
 [ -n "$LOADING" ] && set -- --set "stages.[1].duration=$LOADING"
 
-# one run into $1 unless it finished before; its CPU and wall seconds into $1.time
+# one run into $1 unless it finished before, resumed if it had begun; its CPU and wall
+# seconds appended to $1.time
 run_one() {
   dir=$1; shift
   if [ -f "$dir/summary.csv" ]; then return 0; fi
-  rm -rf "$dir"
-  /usr/bin/time -f "%U %S %e" -o "$dir.time" "$build/granite" run --threads "$threads" \
+  if [ -f "$dir/checkpoint.ckpt" ]; then
+    echo "full_scene.sh: resuming $dir" >&2
+    /usr/bin/time -a -f "%U %S %e" -o "$dir.time" "$build/granite" run --resume "$dir" \
+      --threads "$threads" --quiet
+    return
+  fi
+  rm -rf "$dir" "$dir.time"
+  /usr/bin/time -a -f "%U %S %e" -o "$dir.time" "$build/granite" run --threads "$threads" \
     --quiet -o "$dir" "$@"
 }
 
