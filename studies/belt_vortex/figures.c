@@ -112,6 +112,52 @@ static void box_frame(const double box[4], double right, const char *caption, do
     plmtex("t", 1.2, (0.5 - vx0) / (vx1 - vx0), 0.5, caption);
 }
 
+/* ---- legends ------------------------------------------------------------------------
+ * One legend entry: a colour box (the layers), a line (tracks, curves) or a symbol (the
+ * tracks' start and end marks), with its colour and, for a line, style and width. */
+#define LEGEND_MAX 20
+typedef struct legend_entry {
+    PLINT kind;                /* PL_LEGEND_COLOR_BOX, PL_LEGEND_LINE or PL_LEGEND_SYMBOL */
+    char text[64];
+    PLINT colour;
+    PLINT style;               /* a line's */
+    PLFLT width;               /* a line's */
+    const char *symbol;        /* a symbol's */
+} legend_entry;
+
+/* The n entries as one legend right of the viewport, outside it, on a background; plot_width
+ * is the sample's width and text_scale, text_spacing pllegend's (they differ by figure). */
+static void draw_legend(const legend_entry *e, int n, PLFLT plot_width, PLFLT text_scale,
+                        PLFLT text_spacing)
+{
+    PLINT opt[LEGEND_MAX], tcol[LEGEND_MAX], bcol[LEGEND_MAX], bpat[LEGEND_MAX];
+    PLINT lcol[LEGEND_MAX], lsty[LEGEND_MAX], scol[LEGEND_MAX], snum[LEGEND_MAX];
+    PLFLT bscale[LEGEND_MAX], bwidth[LEGEND_MAX], lwid[LEGEND_MAX], sscale[LEGEND_MAX];
+    const char *text[LEGEND_MAX], *sym[LEGEND_MAX];
+    n = n < LEGEND_MAX ? n : LEGEND_MAX;
+    if (n <= 0)
+        return;
+    for (int k = 0; k < n; k++) {
+        opt[k] = e[k].kind;
+        text[k] = e[k].text;
+        tcol[k] = C_BLACK;
+        bcol[k] = lcol[k] = scol[k] = e[k].colour;
+        bpat[k] = 0;
+        bscale[k] = 0.9;
+        bwidth[k] = 1;
+        lsty[k] = e[k].style ? e[k].style : 1;
+        lwid[k] = e[k].width > 0 ? e[k].width : 1;
+        sscale[k] = 1.0;
+        snum[k] = 1;
+        sym[k] = e[k].symbol ? e[k].symbol : "";
+    }
+    PLFLT lw, lh;
+    pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, plot_width, C_BG, C_BLACK, 1, 0,
+             0, n, opt, 0.8, text_scale, text_spacing, 0.0, tcol, text, bcol, bpat, bscale,
+             bwidth, lcol, lsty, lwid, scol, sscale, snum, sym);
+}
+
 /* the walls of the box, the corners A-D and the belts' arrows, outside the box */
 static void box_marks(const double box[4], const bv_scene_marks *mk, double gap)
 {
@@ -193,33 +239,21 @@ int bv_fig_layers(gr_sim *sim, const double box[4], const bv_scene_marks *marks,
     }
     box_marks(box, marks, gap);
     /* the legend: one colour box a layer, the top layer first, counted from 1 */
-    PLINT opt[10], tcol[10], bcol[10], bpat[10];
-    PLFLT bscale[10], bwidth[10];
-    char texts[10][40];
-    const char *text[10];
+    legend_entry le[10];
     int nl = 0;
     for (int c = ncol - 1; c >= 0; c--, nl++) {
         if (top >= 10)
-            snprintf(texts[nl], sizeof texts[nl], "layers %d, %d, ...", c + 1, c + 11);
+            snprintf(le[nl].text, sizeof le[nl].text, "layers %d, %d, ...", c + 1, c + 11);
         else
-            snprintf(texts[nl], sizeof texts[nl], "layer %d%s", c + 1,
+            snprintf(le[nl].text, sizeof le[nl].text, "layer %d%s", c + 1,
                      c == ncol - 1 && c > 0 ? " (top)" : c == 0 ? " (bottom)" : "");
-        bcol[nl] = C_FIRST + c;
+        le[nl].kind = PL_LEGEND_COLOR_BOX;
+        le[nl].colour = C_FIRST + c;
+        le[nl].style = 0;
+        le[nl].width = 0;
+        le[nl].symbol = NULL;
     }
-    for (int k = 0; k < nl; k++) {
-        opt[k] = PL_LEGEND_COLOR_BOX;
-        tcol[k] = C_BLACK;
-        bpat[k] = 0;
-        bscale[k] = 0.9;
-        bwidth[k] = 1;
-        text[k] = texts[k];
-    }
-    PLFLT lw, lh;
-    if (nl > 0)
-        pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-                 PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.04,
-                 C_BG, C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.85, 1.9, 0.0, tcol, text, bcol, bpat,
-                 bscale, bwidth, NULL, NULL, NULL, NULL, NULL, NULL, NULL);
+    draw_legend(le, nl, 0.04, 0.85, 1.9);
     return fig_close(&g, path, d);
 }
 
@@ -245,10 +279,7 @@ int bv_fig_tracks(const double *xy, const int32_t *ids, int ntrack, int nsamp,
     box_frame(box, 0.78, caption, &gap);
     box_marks(box, marks, gap);
     int nt = ntrack < 12 ? ntrack : 12;
-    PLINT opt[14], tcol[14], lcol[14], lsty[14], scol[14], snum[14];
-    PLFLT lwid[14], sscale[14];
-    char texts[14][40];
-    const char *text[14], *sym[14];
+    legend_entry le[14];
     for (int t = 0; t < nt && nsamp > 0; t++) {
         const double *q = xy + (size_t)t * nsamp * 2;
         double rgb[3];
@@ -274,37 +305,17 @@ int bv_fig_tracks(const double *xy, const int32_t *ids, int ntrack, int nsamp,
             double ex = q[2 * last], ey = q[2 * last + 1];
             arrow_head(ex, ey, ex - q[2 * a], ey - q[2 * a + 1], 0.3 * gap);
         }
-        opt[t] = PL_LEGEND_LINE;
-        snprintf(texts[t], sizeof texts[t], "particle %d", ids ? (int)ids[t] : t);
-        lcol[t] = C_FIRST + t;
     }
-    int nl = nt;
-    snprintf(texts[nl], sizeof texts[nl], "start");
-    opt[nl] = PL_LEGEND_SYMBOL;
-    sym[nl] = "●";
-    nl++;
-    snprintf(texts[nl], sizeof texts[nl], "end");
-    opt[nl] = PL_LEGEND_SYMBOL;
-    sym[nl] = "▶";
-    nl++;
-    for (int k = 0; k < nl; k++) {
-        tcol[k] = C_BLACK;
-        text[k] = texts[k];
-        lsty[k] = 1;
-        lwid[k] = 2;
-        scol[k] = C_BLACK;
-        sscale[k] = 1.0;
-        snum[k] = 1;
-        if (k < nt)
-            sym[k] = "";
-        if (k >= nt)
-            lcol[k] = C_BLACK;
+    for (int t = 0; t < nt; t++) {
+        le[t] = (legend_entry){.kind = PL_LEGEND_LINE, .colour = C_FIRST + t, .style = 1,
+                               .width = 2};
+        snprintf(le[t].text, sizeof le[t].text, "particle %d", ids ? (int)ids[t] : t);
     }
-    PLFLT lw, lh;
-    pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-             PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.05, C_BG,
-             C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.8, 1.8, 0.0, tcol, text, NULL, NULL, NULL, NULL,
-             lcol, lsty, lwid, scol, sscale, snum, sym);
+    le[nt] = (legend_entry){.kind = PL_LEGEND_SYMBOL, .text = "start", .colour = C_BLACK,
+                            .symbol = "●"};
+    le[nt + 1] = (legend_entry){.kind = PL_LEGEND_SYMBOL, .text = "end", .colour = C_BLACK,
+                                .symbol = "▶"};
+    draw_legend(le, nt + 2, 0.05, 0.8, 1.8);
     return fig_close(&g, path, d);
 }
 
@@ -326,7 +337,6 @@ static void range_of(const double *const *v, int ns, int n, double extra, double
     *lo = *lo < 0 ? *lo - pad : *lo;
 }
 
-#define BV_LEGEND_MAX 20
 /* PLplot line styles: solid, long dashes, long-short, and a third dash pattern; the weight's
  * short dashes (2) are none of them */
 static const PLINT curve_style[4] = {1, 3, 5, 7};
@@ -385,33 +395,16 @@ int bv_fig_stresses(const double *t, int n, const double *const *sn, const doubl
     /* the legend, right of the top panel */
     plvpor(0.11, 0.78, 0.55, 0.91);
     plwind(t0, t1, 0, 1);
-    PLINT opt[BV_LEGEND_MAX], tcol[BV_LEGEND_MAX], lcol[BV_LEGEND_MAX], lsty[BV_LEGEND_MAX];
-    PLFLT lwid[BV_LEGEND_MAX];
-    char texts[BV_LEGEND_MAX][64];
-    const char *text[BV_LEGEND_MAX];
+    legend_entry le[LEGEND_MAX];
     int nl = 0;
-    for (int k = 0; k < ns && nl < BV_LEGEND_MAX - 1; k++, nl++) {
-        snprintf(texts[nl], sizeof texts[nl], "%d: %s", k + 1, names[k]);
-        lcol[nl] = C_FIRST + k % 4;
-        lsty[nl] = curve_style[k % 4];
-        lwid[nl] = 1.6;
+    for (int k = 0; k < ns && nl < LEGEND_MAX - 1; k++, nl++) {
+        le[nl] = (legend_entry){.kind = PL_LEGEND_LINE, .colour = C_FIRST + k % 4,
+                                .style = curve_style[k % 4], .width = 1.6};
+        snprintf(le[nl].text, sizeof le[nl].text, "%d: %s", k + 1, names[k]);
     }
-    if (weight > 0) {
-        snprintf(texts[nl], sizeof texts[nl], "weight / l");
-        lcol[nl] = C_GREY;
-        lsty[nl] = 2;
-        lwid[nl++] = 1.3;
-    }
-    for (int k = 0; k < nl; k++) {
-        opt[k] = PL_LEGEND_LINE;
-        tcol[k] = C_BLACK;
-        text[k] = texts[k];
-    }
-    PLFLT lw, lh;
-    if (nl > 0)
-        pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-                 PL_POSITION_RIGHT | PL_POSITION_OUTSIDE, 0.02, 0.0, 0.08,
-                 C_BG, C_BLACK, 1, 0, 0, nl, opt, 0.8, 0.85, 1.9, 0.0, tcol, text, NULL, NULL,
-                 NULL, NULL, lcol, lsty, lwid, NULL, NULL, NULL, NULL);
+    if (weight > 0)
+        le[nl++] = (legend_entry){.kind = PL_LEGEND_LINE, .text = "weight / l",
+                                  .colour = C_GREY, .style = 2, .width = 1.3};
+    draw_legend(le, nl, 0.08, 0.85, 1.9);
     return fig_close(&g, path, d);
 }
