@@ -3,8 +3,8 @@
  * a particle (x, y as int16 over a box slightly larger than the walls', r from 1 to 5 mm,
  * a speed of up to 200 m/s on one axis), at most 64. The scene is built with the check off,
  * then the checker is called and its verdict is compared with a brute-force pass over every
- * pair and speed (abort on a disagreement): a refusal names particles that do break a rule,
- * an acceptance means no pair or speed breaks one. The same scene built with the check on
+ * pair, wall and speed (abort on a disagreement): a refusal names particles that do break a
+ * rule (a wall fault the wall the particle is behind), an acceptance means none breaks one. The same scene built with the check on
  * must agree with the direct call. Accepted scenes step 3 times. */
 #include "fuzz.h"
 
@@ -80,6 +80,18 @@ static bool speed_breaks(const gr_sim *sim, size_t i)
            (sim->guard.every > 0 && step > sim->guard.max_travel * sim->p.r[i]);
 }
 
+/* The wall particle i is behind, in the checker's order (the first wall that has it), or
+ * -1: the scene's planes' own test, (x - point) . n < 0 (plugins/boundary/plane.c), written
+ * out for its two, the floor y = 0 and the left wall x = -0.05, not asked of the plugin */
+static int wall_breaks(const gr_particles *p, size_t i)
+{
+    if (p->x[1][i] < 0.0)
+        return 0;
+    if (p->x[0][i] + 0.05 < 0.0)
+        return 1;
+    return -1;
+}
+
 static size_t index_of(const gr_particles *p, int32_t id)
 {
     for (size_t i = 0; i < p->n; i++)
@@ -93,9 +105,10 @@ static void verify(const gr_sim *sim, double limit, int rc, const gr_initial_fau
                    const char *msg)
 {
     const gr_particles *p = &sim->p;
-    bool any_pair = false, any_speed = false;
+    bool any_pair = false, any_speed = false, any_wall = false;
     for (size_t i = 0; i < p->n; i++) {
         any_speed |= speed_breaks(sim, i);
+        any_wall |= wall_breaks(p, i) >= 0;
         for (size_t j = i + 1; j < p->n; j++)
             any_pair |= pair_breaks(p, sim->dim, i, j, limit);
     }
@@ -103,13 +116,15 @@ static void verify(const gr_sim *sim, double limit, int rc, const gr_initial_fau
     if (rc && f->id[1] >= 0)   /* a pair: that pair breaks the rule */
         named_ok = pair_breaks(p, sim->dim, index_of(p, f->id[0]), index_of(p, f->id[1]),
                                limit);
-    else if (rc && f->wall < 0 && f->id[0] >= 0)   /* a speed (values are finite here) */
-        named_ok = speed_breaks(sim, index_of(p, f->id[0]));
+    else if (rc && f->wall < 0 && f->id[0] >= 0)   /* a speed: checked after pairs, walls */
+        named_ok = speed_breaks(sim, index_of(p, f->id[0])) && !any_pair && !any_wall;
     else if (rc && f->wall >= 0)   /* walls come after pairs: no pair may break one */
-        named_ok = !any_pair && f->id[0] >= 0;
-    if ((!rc && (any_pair || any_speed)) || !named_ok || (rc && !msg[0])) {
+        named_ok = !any_pair && f->id[0] >= 0 &&
+                   wall_breaks(p, index_of(p, f->id[0])) == f->wall;
+    if ((!rc && (any_pair || any_speed || any_wall)) || !named_ok || (rc && !msg[0])) {
         fprintf(stderr, "fuzz_initial: the check %s (%s) but brute force finds pair %d, "
-                "speed %d\n", rc ? "refused" : "accepted", msg, any_pair, any_speed);
+                "wall %d, speed %d\n", rc ? "refused" : "accepted", msg, any_pair, any_wall,
+                any_speed);
         abort();
     }
 }
