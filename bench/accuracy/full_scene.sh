@@ -6,9 +6,13 @@
 # fast: mean over the seeds with a 95 % interval between seeds; paper: the run's time mean
 # with its batch-mean interval; and the difference.
 #   bench/accuracy/full_scene.sh            # SEEDS=3 fast runs + the paper run
+#   SCENARIO=studies/belt_vortex/scenarios/belt_vortex_psi0.cfg SEEDS=1 PAPER=0 \
+#     bench/accuracy/full_scene.sh          # the psi = 0 scene's report, fast preset only
 # Environment: SEEDS (3), LOADING (loading-stage duration, s; default the scenario's),
 # OUT (build/bench-full-scene), THREADS (1), PAPER_DIR (reuse a finished paper run's
-# folder instead of running it: the paper run takes hours on 2 cores), BUILD (build).
+# folder instead of running it: the paper run takes hours on 2 cores), PAPER=0 (no paper
+# run), SCENARIO (a scenario file instead of the embedded default; its runs are named
+# after it), BUILD (build).
 # Finished runs (a summary.csv in their folder) are not run again, and an unfinished one (a
 # checkpoint but no summary.csv: stopped, killed, the session over) is resumed from its
 # checkpoint with `granite run --resume`, so the script can be started again at any time;
@@ -24,7 +28,10 @@ threads=${THREADS:-1}
 cmake --build "$build" --target granite -j"${JOBS:-2}" >/dev/null
 mkdir -p "$out"
 set --
-[ -n "$LOADING" ] && set -- --set "stages.[1].duration=$LOADING"
+[ -n "$SCENARIO" ] && set -- "$SCENARIO"
+[ -n "$LOADING" ] && set -- "$@" --set "stages.[1].duration=$LOADING"
+tag=
+[ -n "$SCENARIO" ] && tag=$(basename "$SCENARIO" .cfg)_
 
 # one run into $1 unless it finished before, resumed if it had begun; its CPU and wall
 # seconds appended to $1.time
@@ -46,15 +53,15 @@ k=0
 while [ "$k" -lt "$seeds" ]; do
   seed=$((2015 + k))
   echo "full_scene.sh: fast preset, seed $seed" >&2
-  run_one "$out/fast_$seed" "$@" --set "particles.[0].seed=$seed"
+  run_one "$out/${tag}fast_$seed" "$@" --set "particles.[0].seed=$seed"
   k=$((k + 1))
 done
-paper=${PAPER_DIR:-$out/paper_2015}
-if [ -z "$PAPER_DIR" ]; then
+paper=${PAPER_DIR:-$out/${tag}paper_2015}
+if [ -z "$PAPER_DIR" ] && [ "${PAPER:-1}" != 0 ]; then
   echo "full_scene.sh: paper preset (E = 10 GPa), seed 2015: hours" >&2
   run_one "$paper" "$@" --preset paper
 fi
 # without a finished paper run the table shows the fast runs alone
 if [ -f "$paper/summary.csv" ]; then set -- --paper "$paper"; else set --; fi
-/usr/bin/python3 "$here/full_scene.py" "$@" "$out"/fast_*/   # the folders, not their .time files
+/usr/bin/python3 "$here/full_scene.py" "$@" "$out"/"${tag}"fast_*/   # the folders, not .time files
 echo "commit $(git -C "$root" rev-parse --short HEAD); load average $(cut -d' ' -f1-3 /proc/loadavg)"
