@@ -136,23 +136,15 @@ int gr_batch_run(gr_sim *sim, gr_batch_buf *bb, const gr_chain *ch, size_t n, gr
     return GR_OK;
 }
 
-/* Contact history moves between the pair list and the batch a word at a time: state sizes
- * are multiples of 8 bytes, and a call to memcpy per contact cost more than the copy. */
-static inline void copy_words(unsigned char *dst, const unsigned char *src, size_t S)
-{
-    for (size_t w = 0; w < S; w += 8)
-        memcpy(dst + w, src + w, 8);
-}
-
 void gr_hist_gather(gr_batch_buf *bb, size_t n, size_t S)
 {
     for (size_t k = 0; k < n; k++)
-        copy_words(bb->hist + k * S, bb->home[k], S);
+        gr_copy_words(bb->hist + k * S, bb->home[k], S);
 }
 
 void gr_hist_scatter(const gr_batch_buf *bb, size_t n, size_t S)
 {
     for (size_t k = 0; k < n; k++)
-        copy_words(bb->home[k], bb->hist + k * S, S);
+        gr_copy_words(bb->home[k], bb->hist + k * S, S);
 }
 

@@ -7,6 +7,7 @@
 
 #include <stdbool.h>
 #include <stdio.h>
+#include <string.h>
 
 /* the hot batch loops compiled for AVX-512, AVX2 and the baseline, picked at load time;
  * the same as <granite/plugin_util.h>'s, which the engine does not include */
@@ -208,6 +209,13 @@ struct gr_sim {
 };
 
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
+/* Contact history moves a word at a time (chain.c, walls.c): state sizes are multiples of 8
+ * bytes, and a call to memcpy per contact cost more than the copy. */
+static inline void gr_copy_words(unsigned char *dst, const unsigned char *src, size_t S)
+{
+    for (size_t w = 0; w < S; w += 8)
+        memcpy(dst + w, src + w, 8);
+}
 /* contacts.c: a force pass opens the workers' records (when recording) and closes them */
 void gr_pair_rec_open(gr_sim *sim);
 void gr_pair_rec_close(gr_sim *sim, int rc);

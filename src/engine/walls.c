@@ -230,15 +230,10 @@ static int on_hit(void *ctx, const gr_wall_hit *h)
     uint64_t key = gr_wall_key(c->sim->p.id[pi], h->elem);
     c->nkeys[c->nn] = key;
     unsigned char *old = S ? old_history(c->w, key, S, &c->cur) : NULL;
-    if (S) {   /* word by word, as the pair history (chain.c): S is a multiple of 8 */
-        unsigned char *dst = c->nhist + c->nn * S;
-        for (size_t b = 0; b < S; b += 8) {
-            uint64_t v = 0;
-            if (old)
-                memcpy(&v, old + b, 8);
-            memcpy(dst + b, &v, 8);
-        }
-    }
+    if (old)
+        gr_copy_words(c->nhist + c->nn * S, old, S);
+    else if (S)
+        memset(c->nhist + c->nn * S, 0, S);
     fill_wall(c, c->used, h, pi);
     c->bidx[c->used++] = c->nn++;
     return c->used == GR_BATCH ? flush(c) : GR_OK;

@@ -370,24 +370,28 @@ static int table_range(const config_setting_t *g, const char *key, double *lo, d
 {
     if (gr_sc_key_range(g, key, lo, hi))
         return GR_OK;
-    return gr_diag_set(d, GR_ERR_INVALID, "internal: scenario key '%s' is read but missing from the key "
-                       "table (src/scene/keys.c)", key);
+    return gr_diag_set(d, GR_ERR_INVALID, "internal: scenario key '%s' is read but missing "
+                       "from the key table (src/scene/keys.c)", key);
 }
 
 int gr_sc_number(const gr_scenario *sc, const config_setting_t *g, const char *key,
                  double *out, gr_diag *d)
 {
+    if (!g || !config_setting_get_member(g, key))
+        return GR_OK;
     double lo, hi;
-    int rc = g && config_setting_get_member(g, key) ? table_range(g, key, &lo, &hi, d) : GR_OK;
-    return rc || !g ? rc : number_in(sc, g, key, lo, hi, out, d);
+    int rc = table_range(g, key, &lo, &hi, d);
+    return rc ? rc : number_in(sc, g, key, lo, hi, out, d);
 }
 
 int gr_sc_count(const gr_scenario *sc, const config_setting_t *g, const char *key,
                 long long *out, gr_diag *d)
 {
+    if (!g || !config_setting_get_member(g, key))
+        return GR_OK;
     double lo, hi;
-    int rc = g && config_setting_get_member(g, key) ? table_range(g, key, &lo, &hi, d) : GR_OK;
-    return rc || !g ? rc : gr_sc_count_in(sc, g, key, lo, hi, out, d);
+    int rc = table_range(g, key, &lo, &hi, d);
+    return rc ? rc : gr_sc_count_in(sc, g, key, lo, hi, out, d);
 }
 
 int gr_sc_vector(const gr_scenario *sc, const config_setting_t *g, const char *key, int n,
