@@ -30,7 +30,7 @@ def read_array(text, name):
     m = re.search(r'<DataArray[^>]*Name="%s"[^>]*format="ascii">(.*?)</DataArray>' % name,
                   text, re.S)
     if not m:
-        sys.exit("make_packing: no ASCII DataArray '%s' in the file (output.vtk_format = "ascii"?)" % name)
+        sys.exit("make_packing: no ASCII DataArray '%s' in the file (output.vtk_format = 'ascii'?)" % name)
     return [float(v) for v in m.group(1).split()]
 
 

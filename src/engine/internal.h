@@ -54,6 +54,7 @@ int gr_particles_permute(gr_particles *p, const int32_t *order);
 typedef struct gr_neigh {
     size_t *start;             /* n + 1 */
     int32_t *j;
+    int32_t *row;              /* each pair's row i: the pair scan walks pairs, not rows */
     unsigned char *hist;       /* state_size bytes per pair */
     unsigned char *touch;      /* 1 while the pair is in contact (history live) */
     size_t npairs, cap_pairs;

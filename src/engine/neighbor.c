@@ -143,6 +143,20 @@ static int scan_row(gr_neigh *nb, const grid *g, const gr_particles *p, size_t i
     return GR_OK;
 }
 
+/* each pair's row, for the pair scan (pairs.c scan_pairs): a loop over rows paid a
+ * mispredicted exit for every row of four pairs or so */
+static int fill_rows(gr_neigh *nb)
+{
+    int32_t *row = realloc(nb->row, (nb->npairs + 1) * sizeof *row);
+    if (!row)
+        return GR_ERR_NOMEM;
+    nb->row = row;
+    for (size_t i = 0; i < nb->nrows; i++)
+        for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++)
+            row[k] = (int32_t)i;
+    return GR_OK;
+}
+
 /* copy the history of pairs that were in the old list */
 static void carry_history(gr_neigh *nb, const size_t *ostart, const int32_t *oj,
                           const unsigned char *ohist, const unsigned char *otouch,
@@ -188,7 +202,7 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
     nb->nrows = p->n;
     nb->touch = calloc(nb->npairs + 1, 1);
     nb->hist = calloc(nb->npairs * state_size + 1, 1);
-    if (!nb->touch || !nb->hist)
+    if (!nb->touch || !nb->hist || fill_rows(nb))
         goto nomem;
     if (ostart)
         carry_history(nb, ostart, oj, ohist, otouch, orows, state_size);
@@ -218,6 +232,7 @@ void gr_neigh_free(gr_neigh *nb)
 {
     free(nb->start);
     free(nb->j);
+    free(nb->row);
     free(nb->hist);
     free(nb->touch);
     memset(nb, 0, sizeof *nb);
@@ -257,7 +272,7 @@ int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size
     nb->nrows = row;
     nb->npairs = out;
     free(map);
-    return GR_OK;
+    return fill_rows(nb) ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory") : GR_OK;
 }
 
 /* ---- spatial sort ------------------------------------------------------------------------ */
@@ -342,7 +357,8 @@ static int permute_list(gr_neigh *nb, const int32_t *where, size_t state_size, g
     nb->hist = hist;
     nb->touch = touch;
     nb->cap_pairs = np;
-    return GR_OK;
+    return fill_rows(nb) ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory sorting particles")
+                         : GR_OK;
 }
 
 int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d)

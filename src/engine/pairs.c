@@ -380,47 +380,47 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
     const size_t S = sim->chain.state_size;
     const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
     const double *restrict r = p->r;
-    const int32_t *restrict nj = nb->j;
-    const size_t *restrict start = nb->start;
+    const int32_t *restrict nj = nb->j, *restrict row = nb->row;
     unsigned char *restrict touch = nb->touch, *hist = nb->hist;
     size_t used = 0;
     partner_lines pl;
     partner_arrays(sim, &pl);
     const size_t last = nb->npairs ? nb->npairs - 1 : 0;
     size_t front = 0;   /* partners below it have been prefetched or read */
-    for (size_t i = r0; i < r1; i++) {
-        const double xi = x[i], yi = y[i], zi = d3 ? z[i] : 0, ri = r[i];
-        for (size_t k = start[i]; k < start[i + 1]; k++) {
-            size_t ahead = pf ? (size_t)nj[k + GR_PF_AHEAD < last ? k + GR_PF_AHEAD : last] : 0;
-            if (pf && ahead >= front) {
+    /* one loop over the rows' pairs, each with its row index: a loop over rows, then
+     * their pairs, paid a mispredicted exit for each row of four pairs or so */
+    for (size_t k = nb->start[r0], k1 = nb->start[r1]; k < k1; k++) {
+        if (pf) {
+            size_t ahead = (size_t)nj[k + GR_PF_AHEAD < last ? k + GR_PF_AHEAD : last];
+            if (ahead >= front) {
                 for (int q = 0; q < pl.n; q++)
                     __builtin_prefetch(pl.base[q] + ahead * pl.size[q]);
                 front = ahead + GR_PF_SPAN;
             }
-            int32_t j = nj[k];
-            double dx = xi - x[j], dy = yi - y[j], dz = d3 ? zi - z[j] : 0;
-            double rs = ri + r[j];
-            /* written without a branch on the contact test, which about half the pairs
-             * pass in a dense pack: the entry is always written and kept only if touching */
-            unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
-            if (touch[k] > in && S)
-                memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
-            touch[k] = in;
-            /* the history is read after the batch's geometry: start its line on the way
-             * now (a scene out of the caches waited for it in the gather) */
-            if (pf && S)
-                __builtin_prefetch(hist + k * S, 1);
-            bb->i[used] = (int32_t)i;
-            bb->j[used] = j;
-            bb->home[used] = hist + k * S;
-            used += in;
-            if (used == GR_BATCH) {
-                int rc = flush_pairs(sim, bb, used, o, d);
-                if (rc)
-                    return rc;
-                o->ncontact += used;
-                used = 0;
-            }
+        }
+        int32_t i = row[k], j = nj[k];
+        double dx = x[i] - x[j], dy = y[i] - y[j], dz = d3 ? z[i] - z[j] : 0;
+        double rs = r[i] + r[j];
+        /* written without a branch on the contact test, which about half the pairs
+         * pass in a dense pack: the entry is always written and kept only if touching */
+        unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
+        if (touch[k] > in && S)
+            memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
+        touch[k] = in;
+        /* the history is read after the batch's geometry: start its line on the way
+         * now (a scene out of the caches waited for it in the gather) */
+        if (pf && S)
+            __builtin_prefetch(hist + k * S, 1);
+        bb->i[used] = i;
+        bb->j[used] = j;
+        bb->home[used] = hist + k * S;
+        used += in;
+        if (used == GR_BATCH) {
+            int rc = flush_pairs(sim, bb, used, o, d);
+            if (rc)
+                return rc;
+            o->ncontact += used;
+            used = 0;
         }
     }
     o->ncontact += used;
