@@ -9,13 +9,16 @@
 #   bench/peers/bits3d.sh BUILD_A/granite BUILD_B/granite
 #
 # Each build finds its own plugins (a build folder's granite loads that folder's).
+# CUT (0.17) the share of the column kept, DURATION (0.05 s) the run: CUT=1 DURATION=0.01
+# checks the whole column (23 000 spheres), large enough for the spatial sort (8192 on).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 [ $# -eq 2 ] || { echo "usage: bits3d.sh GRANITE_A GRANITE_B" >&2; exit 2; }
 a=$1 b=$2
 work=$(mktemp -d /tmp/granite-bits3d.XXXXXX)
 gzip -dc "$here/packing3d.csv.gz" > "$work/p.csv"
-python3 "$here/make_packing3d.py" "$work/p.csv" "$work/scene" --cut 0.17 >/dev/null
+cut=${CUT:-0.17} duration=${DURATION:-0.05}
+python3 "$here/make_packing3d.py" "$work/p.csv" "$work/scene" --cut "$cut" >/dev/null
 differ=0
 # a checkpoint without its run record: [...][record][record length u64][checksum u64]
 state_of() {
@@ -31,8 +34,8 @@ variant() {
         local exe=$a
         [ $bin = a ] || exe=$b
         "$exe" run "$here/granite_column.cfg" --quiet \
-            --set "particles.[0].path=$work/scene/packing.csv" --set "stages.[0].duration=0.05" \
-            --set output.checkpoint_every=0.05 "$@" -o "$work/$name.$bin" > "$work/$name.$bin.log" 2>&1 ||
+            --set "particles.[0].path=$work/scene/packing.csv" --set "stages.[0].duration=$duration" \
+            --set "output.checkpoint_every=$duration" "$@" -o "$work/$name.$bin" > "$work/$name.$bin.log" 2>&1 ||
             { echo "bits3d: $name: $exe failed, log $work/$name.$bin.log" >&2; exit 1; }
     done
     if cmp -s <(state_of "$work/$name.a/checkpoint.ckpt") <(state_of "$work/$name.b/checkpoint.ckpt"); then

@@ -57,7 +57,7 @@ run_one() {
         if ! "$TIME" -f '%M' -o "$work/time.txt" "$granite" run "$peers/granite_column.cfg" \
             --threads "$threads" --set "particles.[0].path=$dir/packing.csv" \
             --set "stages.[0].duration=$dur" --set "walls.left.point=[$XLO,0.0,0.0]" \
-            --set "walls.right.point=[$XHI,0.0,0.0]" -o "$work/out" > "$work/log.txt" 2>&1; then
+            --set "walls.right.point=[$XHI,0.0,0.0]" -o "$work/out" --overwrite > "$work/log.txt" 2>&1; then
             tail -5 "$work/log.txt" >&2
             echo "run3d.sh: granite failed (size $s)" >&2
             exit 1
