@@ -259,19 +259,22 @@ static int create(const gr_params *p, void **self, gr_diag *d)
     return GR_OK;
 }
 
-static int compute(void *self, gr_contact_batch *b, gr_diag *d)
+/* one loop, built for AVX-512, AVX2 and the baseline (GR_SIMD_CLONES): the baseline's two
+ * square roots at a time were 3 % of the 3D peer column, more than hertz */
+GR_SIMD_CLONES static void damp(size_t n, double alpha, const double *restrict vn,
+                                const double *restrict meff, const double *restrict kn,
+                                double *restrict fn)
 {
-    (void)d;
-    const double alpha = ((const tsuji *)self)->alpha;
-    const size_t n = b->n;
-    const double *restrict vn = b->vn;
-    const double *restrict meff = b->meff;
-    const double *restrict kn = b->kn;
-    double *restrict fn = b->fn;
     for (size_t k = 0; k < n; k++) {
         double f = fn[k] - alpha * sqrt(meff[k] * kn[k]) * vn[k];
         fn[k] = f > 0.0 ? f : 0.0;   /* grains do not pull each other back while parting */
     }
+}
+
+static int compute(void *self, gr_contact_batch *b, gr_diag *d)
+{
+    (void)d;
+    damp(b->n, ((const tsuji *)self)->alpha, b->vn, b->meff, b->kn, b->fn);
     return GR_OK;
 }
 
