@@ -75,7 +75,8 @@ static void apply_pairs2(const gr_batch_buf *bb, size_t n, bool rot, const range
 /* 3D: the same, with the arrays in locals (the stores through o->f[a] made the compiler
  * load them again for every component) and rotation a literal (apply_pairs3) */
 __attribute__((always_inline)) static inline void
-apply_pairs3_lit(const gr_batch_buf *restrict bb, size_t n, const bool rot, const range_out *o)
+apply_pairs3_lit(const gr_batch_buf *restrict bb, size_t n, const bool rot, const bool alone,
+                 const range_out *o)
 {
     double *fx = o->f[0], *fy = o->f[1], *fz = o->f[2];
     double *tx = rot ? o->t[0] : NULL, *ty = rot ? o->t[1] : NULL, *tz = rot ? o->t[2] : NULL;
@@ -102,7 +103,7 @@ apply_pairs3_lit(const gr_batch_buf *restrict bb, size_t n, const bool rot, cons
             ty[i] += tiy;
             tz[i] += tiz;
         }
-        if (own_row(o, (size_t)j)) {
+        if (alone || own_row(o, (size_t)j)) {
             fx[j] -= Fx;
             fy[j] -= Fy;
             fz[j] -= Fz;
@@ -125,12 +126,18 @@ apply_pairs3_lit(const gr_batch_buf *restrict bb, size_t n, const bool rot, cons
     }
 }
 
+/* 'alone' (no halo: every partner is the pass's own) a literal too, so that the serial
+ * pass has no test per contact */
 static void apply_pairs3(const gr_batch_buf *bb, size_t n, bool rot, const range_out *o)
 {
-    if (rot)
-        apply_pairs3_lit(bb, n, true, o);
+    if (rot && !o->halo)
+        apply_pairs3_lit(bb, n, true, true, o);
+    else if (rot)
+        apply_pairs3_lit(bb, n, true, false, o);
+    else if (!o->halo)
+        apply_pairs3_lit(bb, n, false, true, o);
     else
-        apply_pairs3_lit(bb, n, false, o);
+        apply_pairs3_lit(bb, n, false, false, o);
 }
 
 /* Geometry of the n pairs (bb->i, bb->j) of a 2D batch: unit normal j -> i, overlap,
