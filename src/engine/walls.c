@@ -181,35 +181,42 @@ static void fill_wall(emit_ctx *c, size_t k, const gr_wall_hit *h, int32_t i)
     bb->meff[k] = p->m[i];
     if (p->rot)
         bb->ieff[k] = 1.0 / p->inv_i[i];
-    double dv[3] = {0}, vn = 0;
     for (int a = 0; a < dim; a++) {
         bb->nrm[a][k] = h->nrm[a];
         bb->tan_[a][k] = h->tangent[a];
-        dv[a] = p->v[a][i] - h->vsurf[a];
-        vn += dv[a] * h->nrm[a];
     }
-    bb->vn[k] = vn;
     for (int a = 0; a < 3; a++)
         bb->cp[a][k] = h->cpoint[a];
     const double *n = h->nrm;
+    /* the relative velocity in named scalars, not a small array: GCC paired an array's
+     * two scalar stores into one 16-byte load, which the store forwarding cannot serve
+     * (a fifth of on_hit's time on the 3D column) */
+    double dv0 = p->v[0][i] - h->vsurf[0], dv1 = p->v[1][i] - h->vsurf[1];
     if (dim == 2) {
+        double vn = 0.0 + dv0 * n[0] + dv1 * n[1];   /* 0 + first: the old sum's bits */
+        bb->vn[k] = vn;
         double s = p->rot ? arm * p->w[2][i] : 0;
         if (p->rot)
             bb->wr[2][k] = p->w[2][i];
-        bb->vt[0][k] = dv[0] + s * n[1] - vn * n[0];
-        bb->vt[1][k] = dv[1] - s * n[0] - vn * n[1];
+        bb->vt[0][k] = dv0 + s * n[1] - vn * n[0];
+        bb->vt[1][k] = dv1 - s * n[0] - vn * n[1];
         return;
     }
-    double s[3] = {0};
-    if (p->rot)
-        for (int a = 0; a < 3; a++) {
-            s[a] = arm * p->w[a][i];
-            bb->wr[a][k] = p->w[a][i];
-        }
-    double sxn[3] = {s[1] * n[2] - s[2] * n[1], s[2] * n[0] - s[0] * n[2],
-                     s[0] * n[1] - s[1] * n[0]};
-    for (int a = 0; a < 3; a++)
-        bb->vt[a][k] = dv[a] - sxn[a] - vn * n[a];
+    double dv2 = p->v[2][i] - h->vsurf[2];
+    double vn = 0.0 + dv0 * n[0] + dv1 * n[1] + dv2 * n[2];   /* as the old sum from 0 */
+    bb->vn[k] = vn;
+    double s0 = 0, s1 = 0, s2 = 0;
+    if (p->rot) {
+        s0 = arm * p->w[0][i];
+        s1 = arm * p->w[1][i];
+        s2 = arm * p->w[2][i];
+        bb->wr[0][k] = p->w[0][i];
+        bb->wr[1][k] = p->w[1][i];
+        bb->wr[2][k] = p->w[2][i];
+    }
+    bb->vt[0][k] = dv0 - (s1 * n[2] - s2 * n[1]) - vn * n[0];
+    bb->vt[1][k] = dv1 - (s2 * n[0] - s0 * n[2]) - vn * n[1];
+    bb->vt[2][k] = dv2 - (s0 * n[1] - s1 * n[0]) - vn * n[2];
 }
 
 static int on_hit(void *ctx, const gr_wall_hit *h)
