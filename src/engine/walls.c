@@ -242,6 +242,14 @@ static int on_hit(void *ctx, const gr_wall_hit *h)
     else if (S)
         memset(c->nhist + c->nn * S, 0, S);
     fill_wall(c, c->used, h, pi);
+    /* the force and torque lines this contact adds to at its batch's end: a wall's grains
+     * lie far apart in memory, and the additions waited for each line */
+    for (int a = 0; a < 3; a++) {
+        if (a < c->sim->dim)
+            __builtin_prefetch(c->f[a] + pi, 1);
+        if (c->t[a])
+            __builtin_prefetch(c->t[a] + pi, 1);
+    }
     c->bidx[c->used++] = c->nn++;
     return c->used == GR_BATCH ? flush(c) : GR_OK;
 }
