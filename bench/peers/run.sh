@@ -20,6 +20,9 @@
 # LIGGGHTS_SKIN, LAMMPS_SKIN: the peers' neighbour skin in m (default the decks', 1.2 mm);
 # TILES (3D): the column tiled TILES times along x (make_packing3d.py --tiles), CUT (3D):
 # only its lowest fraction CUT (--cut), for scenes of other sizes from the same network.
+# PIN=C: every code runs on CPU C (taskset). This VM's two vCPUs differ in speed by up to
+# 1.4x from hour to hour (docs/performance.md), and unpinned a code lands on either, so a
+# ratio can be one CPU's speed against the other's; pinned, all codes see the same CPU.
 # On a busy machine the wall time is mostly waiting for a core: then read the "cpu" columns
 # (user + sys, minus the 0-step run's), which a waiting process does not accumulate.
 # Each round runs every code once, in turn, so load that comes and goes hits all of them.
@@ -109,6 +112,7 @@ run_one() {
     # a used folder is refused (granite run --overwrite); removed here, untimed, so an
     # older build (GRANITE_BASE) that lacks the option runs the same command
     rm -rf "$work/out_granite"
+    [ -z "${PIN:-}" ] || cmd=(taskset -c "$PIN" "${cmd[@]}")
     if ! (cd "$work" && "$TIME" -f '%e %U %S %M' -o "$work/time.txt" "${cmd[@]}" > "$log" 2>&1); then
         tail -5 "$log" >&2
         die "$code ($tag) failed; log: $log"
@@ -123,7 +127,7 @@ run_one() {
 }
 
 : > "$work/results.txt"
-echo "run.sh: $scene scene, N = $n particles, $steps steps, $runs rounds, granite --threads $threads; work $work"
+echo "run.sh: $scene scene, N = $n particles, $steps steps, $runs rounds, granite --threads $threads, pinned to CPU ${PIN:-none}; work $work"
 [ -z "${GRANITE_ARGS:-}${LIGGGHTS_SKIN:-}${LAMMPS_SKIN:-}" ] ||
     echo "run.sh: GRANITE_ARGS='${GRANITE_ARGS:-}' LIGGGHTS_SKIN=${LIGGGHTS_SKIN:-deck} LAMMPS_SKIN=${LAMMPS_SKIN:-deck}"
 echo "run.sh: load before: $(uptime | sed 's/.*load average/load average/')"
