@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Whether two granite builds step the 3D column to the same bits: the lowest 17 % of
 # packing3d.csv.gz (3980 spheres) on granite_column.cfg's belt floor for 5000 steps, in three
-# variants (the deck; coulomb with a tangential dashpot, gamma_t = 1e-4; two threads), and
+# variants (the deck; coulomb with a tangential dashpot, gamma_t = 1e-4; two threads; rolling
+# "a" unclamped), and
 # the final checkpoints' simulation state compared byte for byte (the run record at their end
 # is left out: it names each build's plugin paths, docs/stability.md). Prints one line a
 # variant and exits 1 if any differ.
@@ -48,5 +49,6 @@ variant() {
 variant deck --threads 1
 variant gamma_t --threads 1 --set contact.tangential.gamma_t=1e-4
 variant threads2 --threads 2
+variant raw_rolling --threads 1 --set contact.rolling.clamp=false
 rm -rf "$work"
 exit $differ

@@ -216,6 +216,13 @@ typedef struct gr_contact_batch {
  * contact chain, with the surface velocity folded into the relative velocity. */
 #define GR_EXT_BOUNDARY "gr.boundary.v1"
 #define GR_EXT_NORMAL_INFO "gr.normal_info.v1"
+/* A law whose inputs depend on its parameters (rolling "a" needs the contact bounds and
+ * ieff only with its clamp) may return, from extension(GR_EXT_NEEDS), a const uint32_t of
+ * this instance's needs. The core computes the descriptor's needs ANDed with it, so the
+ * descriptor's stay the upper bound checked at load time; without the extension (or from
+ * a core that does not ask) the descriptor's apply. The array of an input left out is NULL
+ * in the batch. */
+#define GR_EXT_NEEDS "gr.needs.v1"
 
 typedef struct gr_normal_info {
     double exponent;          /* F ~ delta^exponent (1 linear, 1.5 Hertz) */

@@ -35,6 +35,8 @@
 #include <granite/plugin_util.h>
 
 #include <math.h>
+#include <stdbool.h>
+#include <string.h>
 
 /* a plain copy of the parameters, in spec order */
 typedef struct model {
@@ -68,6 +70,21 @@ static int create(const gr_params *p, void **self, gr_diag *d)
     return gr_params_copy(p, sizeof(model), self, d);
 }
 
+/* GR_EXT_NEEDS: the raw law (clamp = false) reads neither ieff nor the contact bounds, so
+ * a scene with it pays for neither (the bounds are a count per neighbour build and two
+ * gathers a contact, ieff two gathers and a division) */
+#define NEEDS_RAW (GR_NEED_OMEGA | GR_NEED_FN)
+#define NEEDS_CLAMPED (NEEDS_RAW | GR_NEED_INERTIA | GR_NEED_CONTACTS)
+
+static const void *extension(void *self, const char *name)
+{
+    static const uint32_t raw = NEEDS_RAW, clamped = NEEDS_CLAMPED;
+    const model *m = self;
+    if (name && strcmp(name, GR_EXT_NEEDS) == 0)
+        return m->clamp ? &clamped : &raw;
+    return NULL;
+}
+
 /* The core promises these from our needs; a missing one is a core bug, reported, not hit. */
 static int check_batch(const model *m, const gr_contact_batch *b, gr_diag *d)
 {
@@ -75,7 +92,7 @@ static int check_batch(const model *m, const gr_contact_batch *b, gr_diag *d)
     if (b->dim == 3)
         ok = ok && b->wr[0] && b->wr[1] && b->mr[0] && b->mr[1] && b->nrm[0] && b->nrm[1] &&
              b->nrm[2];
-    ok = ok && b->ieff && b->zi && b->zj;   /* read even without clamp: branch-free loops */
+    ok = ok && (!m->clamp || (b->ieff && b->zi && b->zj));
     if (!ok)
         return gr_diag_set(d, GR_ERR_PLUGIN, "rolling 'a': batch lacks an input or output array "
                            "(dim %d)", b->dim);
@@ -85,13 +102,14 @@ static int check_batch(const model *m, const gr_contact_batch *b, gr_diag *d)
 }
 
 /* 2D: rotation is about z only, and z is always perpendicular to the in-plane normal, so all
- * of wr[2] is rolling. */
-static void run_2d(const model *m, gr_contact_batch *b)
+ * of wr[2] is rolling. 'clamp' a literal: the raw law's torque is the raw one (the clamped
+ * copy with an infinite cap gave the same bits) and reads no ieff or bounds. */
+__attribute__((always_inline)) static inline void run_2d_lit(const model *m,
+                                                             gr_contact_batch *b,
+                                                             const bool clamp)
 {
     const size_t n = b->n;
-    const double mu = m->mu_r, inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
-    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
-    const double no_cap = m->clamp ? 0.0 : INFINITY;
+    const double mu = m->mu_r, inv_dt = clamp ? 1.0 / b->dt : 0.0;
     const double *restrict w = b->wr[2];
     const double *restrict fn = b->fn;
     const double *restrict r = b->reff;
@@ -101,25 +119,35 @@ static void run_2d(const model *m, gr_contact_batch *b)
 
     for (size_t k = 0; k < n; k++) {
         const double raw = mu * r[k] * fabs(fn[k]);
-        const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
-        const double cap = ie[k] * fabs(w[k]) * inv_dt / z + no_cap;
-        const double t = cap < raw ? cap : raw;   /* a select, not fmin: vectorises */
+        double t = raw;
+        if (clamp) {
+            const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
+            const double cap = ie[k] * fabs(w[k]) * inv_dt / z;
+            t = cap < raw ? cap : raw;   /* a select, not fmin: vectorises */
+        }
         mz[k] = w[k] != 0.0 ? -copysign(t, w[k]) : 0.0;   /* none at exact rest */
     }
+}
+
+static void run_2d(const model *m, gr_contact_batch *b)
+{
+    if (m->clamp)
+        run_2d_lit(m, b, true);
+    else
+        run_2d_lit(m, b, false);
 }
 
 /* 3D. The arrays come in as restrict parameters: as restrict locals GCC still wanted 30
  * run-time alias checks (three outputs against ten inputs), over its limit of 10, and left
  * the loop scalar; the same operations vectorised give the same bits (sqrt and division are
- * exact in both forms) */
-GR_SIMD_CLONES static void roll_3d(size_t n, double mu, double inv_dt, double no_cap,
-                    const double *restrict wx, const double *restrict wy,
-                    const double *restrict wz, const double *restrict nx,
-                    const double *restrict ny, const double *restrict nz,
-                    const double *restrict fn, const double *restrict r,
-                    const double *restrict ie, const int32_t *restrict zi,
-                    const int32_t *restrict zj, double *restrict mx, double *restrict my,
-                    double *restrict mz)
+ * exact in both forms). 'clamp' a literal, as in 2D. */
+__attribute__((always_inline)) static inline void
+roll_3d(size_t n, double mu, double inv_dt, const double *restrict wx,
+        const double *restrict wy, const double *restrict wz, const double *restrict nx,
+        const double *restrict ny, const double *restrict nz, const double *restrict fn,
+        const double *restrict r, const double *restrict ie, const int32_t *restrict zi,
+        const int32_t *restrict zj, double *restrict mx, double *restrict my,
+        double *restrict mz, const bool clamp)
 {
     for (size_t k = 0; k < n; k++) {
         const double wn = wx[k] * nx[k] + wy[k] * ny[k] + wz[k] * nz[k];
@@ -128,9 +156,12 @@ GR_SIMD_CLONES static void roll_3d(size_t n, double mu, double inv_dt, double no
         const double full2 = wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k];
         const double len = sqrt(roll2);
         const double raw = mu * r[k] * fabs(fn[k]);
-        const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
-        const double cap = ie[k] * len * inv_dt / z + no_cap;
-        const double t = cap < raw ? cap : raw;
+        double t = raw;
+        if (clamp) {
+            const double z = (double)(zi[k] > zj[k] ? zi[k] : zj[k]);
+            const double cap = ie[k] * len * inv_dt / z;
+            t = cap < raw ? cap : raw;
+        }
         /* exact rest (0 > 0 is false) and twist round-off get no torque; selects, not a
          * guarded division, so the loop stays branch-free */
         const double tk = roll2 > ROLL_EPS2 * full2 ? t : 0.0;
@@ -141,14 +172,17 @@ GR_SIMD_CLONES static void roll_3d(size_t n, double mu, double inv_dt, double no
     }
 }
 
-static void run_3d(const model *m, gr_contact_batch *b)
+GR_SIMD_CLONES static void roll_3d_clamped(const model *m, gr_contact_batch *b)
 {
-    const double inv_dt = m->clamp ? 1.0 / b->dt : 0.0;
-    /* without clamp the cap is +inf (inv_dt = 0 keeps ie |w| inv_dt finite) */
-    const double no_cap = m->clamp ? 0.0 : INFINITY;
-    roll_3d(b->n, m->mu_r, inv_dt, no_cap, b->wr[0], b->wr[1], b->wr[2], b->nrm[0],
-            b->nrm[1], b->nrm[2], b->fn, b->reff, b->ieff, b->zi, b->zj, b->mr[0], b->mr[1],
-            b->mr[2]);
+    roll_3d(b->n, m->mu_r, 1.0 / b->dt, b->wr[0], b->wr[1], b->wr[2], b->nrm[0], b->nrm[1],
+            b->nrm[2], b->fn, b->reff, b->ieff, b->zi, b->zj, b->mr[0], b->mr[1], b->mr[2],
+            true);
+}
+
+GR_SIMD_CLONES static void roll_3d_raw(const model *m, gr_contact_batch *b)
+{
+    roll_3d(b->n, m->mu_r, 0.0, b->wr[0], b->wr[1], b->wr[2], b->nrm[0], b->nrm[1],
+            b->nrm[2], b->fn, b->reff, NULL, NULL, NULL, b->mr[0], b->mr[1], b->mr[2], false);
 }
 
 static int compute(void *self, gr_contact_batch *b, gr_diag *d)
@@ -159,8 +193,10 @@ static int compute(void *self, gr_contact_batch *b, gr_diag *d)
         return rc;
     if (b->dim == 2)
         run_2d(m, b);
+    else if (m->clamp)
+        roll_3d_clamped(m, b);
     else
-        run_3d(m, b);
+        roll_3d_raw(m, b);
     return GR_OK;
 }
 
@@ -174,6 +210,7 @@ static const gr_plugin descriptor = {
     .create = create,
     .destroy = gr_self_free,
     .compute = compute,
+    .extension = extension,
 };
 
 GR_PLUGIN_EXPORT(&descriptor);

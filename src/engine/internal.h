@@ -210,6 +210,8 @@ struct gr_sim {
 };
 
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d);
+/* some chain (the pairs' or a wall's) needs the contact bounds (GR_NEED_CONTACTS, pairs.c) */
+bool gr_sim_needs_bounds(const gr_sim *sim);
 /* Contact history moves a word at a time (chain.c, walls.c): state sizes are multiples of 8
  * bytes, and a call to memcpy per contact cost more than the copy. */
 static inline void gr_copy_words(unsigned char *dst, const unsigned char *src, size_t S)

@@ -807,7 +807,7 @@ static int pairs_parallel(gr_sim *sim, gr_diag *d)
 }
 
 /* whether some chain (the pairs' or a wall's) shares something among contacts */
-static bool needs_bounds(const gr_sim *sim)
+bool gr_sim_needs_bounds(const gr_sim *sim)
 {
     uint32_t need = sim->chain.needs;
     for (int k = 0; k < sim->nwalls; k++)
@@ -846,7 +846,7 @@ int gr_contact_bounds(gr_sim *sim, gr_diag *d)
 int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
 {
     int rc;   /* nothing is pending here: advance() or gr_sim_compute_forces() settled it */
-    if (needs_bounds(sim) && (!sim->deg_ok || sim->deg_build != sim->nb.builds) &&
+    if (gr_sim_needs_bounds(sim) && (!sim->deg_ok || sim->deg_build != sim->nb.builds) &&
         (rc = gr_contact_bounds(sim, d)))
         return rc;
     gr_pair_rec_open(sim);

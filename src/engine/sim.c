@@ -297,9 +297,10 @@ void gr_sim_describe_passes(const gr_sim *sim, const char *measurement, FILE *f)
     if (sim->nwalls && sim->check_every > 0)
         snprintf(esc, sizeof esc, " escape-check(every %ld steps, %s)", sim->check_every,
                  sim->escape_delete ? "delete" : "stop");
-    fprintf(f, "\npasses     %sneighbour-list pair-contacts%s%s%s%s\n",
-            sim->has_gravity ? "gravity " : "", sim->nwalls ? " wall-contacts" : "",
-            sim->p.rot ? " spin-integration" : "", measurement, esc);
+    fprintf(f, "\npasses     %sneighbour-list%s pair-contacts%s%s%s%s\n",
+            sim->has_gravity ? "gravity " : "", gr_sim_needs_bounds(sim) ? " contact-bounds" : "",
+            sim->nwalls ? " wall-contacts" : "", sim->p.rot ? " spin-integration" : "",
+            measurement, esc);
 }
 
 /* ---- accessors of the public API ------------------------------------------------------ */

@@ -77,6 +77,14 @@ static int check_needs(const gr_chain *ch, const char *who, gr_diag *d)
     return GR_OK;
 }
 
+/* what the slot's instance reads: the descriptor's needs, narrowed by GR_EXT_NEEDS */
+static uint32_t slot_needs(const gr_slot *sl)
+{
+    const gr_plugin *p = sl->desc;
+    const uint32_t *own = p->extension ? p->extension(sl->self, GR_EXT_NEEDS) : NULL;
+    return own ? p->needs & *own : p->needs;
+}
+
 static double normal_exponent(const gr_slot *normal)
 {
     const gr_plugin *p = normal->desc;
@@ -135,7 +143,7 @@ int gr_chain_build(gr_chain *ch, const config_setting_t *contact, const gr_chain
             continue;
         ch->slot[s].state_offset = off;
         off += (gr_plugin_state_bytes(pl, ctx->dim) + 7) & ~(size_t)7;
-        ch->needs |= pl->needs;
+        ch->needs |= slot_needs(&ch->slot[s]);
         ch->provides |= pl->provides;
     }
     ch->state_size = off;

@@ -10,6 +10,8 @@
  * - Loading coulomb and rolling a inert (mu = 0, mu_r = 0) costs spin and history but no
  *   physics: positions and velocities stay bit-identical to the frictionless scene.
  * - `granite check` (gr_run_describe) prints the same fields and passes.
+ * - rolling "a" without its clamp asks for no contact bounds (GR_EXT_NEEDS): no
+ *   contact-bounds pass, where the clamped law has one.
  * - Wall totals are summed only when an output reads them: with output.walls = false and no
  *   figures the totals stay zero while the floor still holds the particles up. */
 #include "t_scene.h"
@@ -292,6 +294,31 @@ static void wall_totals_only_when_asked(void **state)
     t_sim_close(&t);
 }
 
+/* GR_EXT_NEEDS: rolling "a" asks for the contact bounds (and ieff) only with its clamp, so a
+ * scene with the raw law has no contact-bounds pass; both still roll */
+static void raw_rolling_skips_bounds(void **state)
+{
+    (void)state;
+    for (int clamp = 0; clamp <= 1; clamp++) {
+        char chain[256];
+        snprintf(chain, sizeof chain, FRICTIONLESS " rolling = { law = \"a\"; mu_r = 0.3; "
+                 "clamp = %s; };", clamp ? "true" : "false");
+        t_sim t = open_scene(chain, NULL);
+        t_step(t.sim, 50);
+        expect_spin(t.sim, 1);
+        char *out = describe(t.run);
+        print_message("clamp %d: %s\n", clamp, line_of(out, "passes"));
+        assert_int_equal(line_has(out, "passes", "contact-bounds"), clamp);
+        free(out);
+        t_sim_close(&t);
+    }
+    t_sim t = open_scene(FRICTIONLESS, NULL);   /* and none without a law that asks */
+    char *out = describe(t.run);
+    assert_false(line_has(out, "passes", "contact-bounds"));
+    free(out);
+    t_sim_close(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -300,6 +327,7 @@ int main(void)
         cmocka_unit_test(spin_in_3d),
         cmocka_unit_test(inert_laws_same_physics),
         cmocka_unit_test(wall_totals_only_when_asked),
+        cmocka_unit_test(raw_rolling_skips_bounds),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
