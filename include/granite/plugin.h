@@ -221,7 +221,8 @@ typedef struct gr_contact_batch {
  * this instance's needs. The core computes the descriptor's needs ANDed with it, so the
  * descriptor's stay the upper bound checked at load time; without the extension (or from
  * a core that does not ask) the descriptor's apply. The array of an input left out is NULL
- * in the batch. */
+ * in the batch. Added within ABI 1.2 without a minor bump: either side may lack it and the
+ * law still runs, with the descriptor's needs. */
 #define GR_EXT_NEEDS "gr.needs.v1"
 
 typedef struct gr_normal_info {
