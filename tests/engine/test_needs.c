@@ -307,7 +307,8 @@ static void raw_rolling_skips_bounds(void **state)
         t_step(t.sim, 50);
         expect_spin(t.sim, 1);
         char *out = describe(t.run);
-        print_message("clamp %d: %s\n", clamp, line_of(out, "passes"));
+        print_message("clamp %d:\n", clamp);
+        print_line(out, "passes");
         assert_int_equal(line_has(out, "passes", "contact-bounds"), clamp);
         free(out);
         t_sim_close(&t);
