@@ -127,6 +127,10 @@ GR_API double gr_sim_floor_level(const gr_sim *sim);
  * position was compared with its reference at the last build (on the others a bound on
  * the displacements showed that none could have moved half the skin) */
 GR_API void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks);
+/* the near pairs (neighbor.near): how often they were refreshed since this simulation was
+ * created or resumed, and at the last refresh how many of the listed pairs were near
+ * (all zero when the scan walks every listed pair) */
+GR_API void gr_sim_near_stats(const gr_sim *sim, long *refreshes, long *near, long *listed);
 /* component axis of a field (NULL when not allocated); OMEGA/TORQUE in 2D: axis 2 only.
  * The pointers are the engine's own arrays (no copy), valid until particles are added or
  * removed; a write through the _mut form is what the next step sees. */

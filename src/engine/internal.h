@@ -62,6 +62,14 @@ typedef struct gr_neigh {
     double skin;
     size_t builds;
     size_t sorts;
+    /* The pairs closer than 'margin' (gap between surfaces) when last refreshed: the only
+     * ones that can touch until some particle has moved margin / 2 since (step.c keeps the
+     * bound). The pair scan walks these, not the whole list (a pair's i, j and list index
+     * k); ascending in k, so contacts come in the list's order. */
+    int32_t *near_i, *near_j, *near_k;
+    size_t nnear, cap_near;
+    bool near_ok;              /* refreshed for this list and numbering */
+    size_t near_refreshes;
 } gr_neigh;
 int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_diag *d);
 int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size_t state_size,
@@ -70,6 +78,9 @@ int gr_neigh_sort(gr_neigh *nb, gr_particles *p, size_t state_size, gr_diag *d);
 /* true when the list does not fit the particles (none yet, another count); whether they
  * have moved too far is tested by the step's first pass (src/engine/step.c, advance_job) */
 bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p);
+int gr_neigh_near(gr_neigh *nb, const gr_particles *p, double margin, size_t state_size,
+                  gr_diag *d);
+size_t gr_neigh_near_first(const gr_neigh *nb, size_t k);
 void gr_neigh_free(gr_neigh *nb);
 
 /* ---- walls ---------------------------------------------------------------------------- */
@@ -185,6 +196,8 @@ struct gr_sim {
     double floor_level;
     bool forces_valid;         /* f and t belong to the current state */
     double drift_bound;        /* no particle moved more since the last build (step.c) */
+    double near_bound;         /* ... since the near pairs' refresh (nb.near_*) */
+    double near_margin;        /* their gap, metres; 0: the scan walks the whole list */
     long skin_checks;          /* steps that compared the positions with the reference */
     /* tunnelling: every check_every steps (0 never) particles outside a wall stop the run,
      * or with escape_delete are removed */

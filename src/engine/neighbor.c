@@ -181,6 +181,7 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
     for (size_t i = 0; i < p->n; i++)
         rmax = fmax(rmax, p->r[i]);
     grid g = {0};
+    nb->near_ok = false;
     if (grid_build(&g, p, 2 * rmax + nb->skin))
         goto nomem;
     size_t *ostart = nb->start, orows = nb->nrows;
@@ -215,12 +216,80 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
     for (int a = 0; a < p->dim; a++)
         memcpy(p->x0[a], p->x[a], p->n * sizeof(double));
     nb->builds++;
+    nb->near_ok = false;
     return GR_OK;
 nomem:
     free(g.start);
     free(g.item);
     return gr_diag_set(d, GR_ERR_NOMEM, "out of memory building the neighbour list (%zu "
                        "particles)", p->n);
+}
+
+/* ---- the near pairs ------------------------------------------------------------------ */
+
+static int near_reserve(gr_neigh *nb, size_t need)
+{
+    if (need <= nb->cap_near)
+        return GR_OK;
+    size_t cap = need + need / 2 + 64;
+    int32_t **a[3] = {&nb->near_i, &nb->near_j, &nb->near_k};
+    for (int q = 0; q < 3; q++) {
+        int32_t *g = realloc(*a[q], cap * sizeof *g);
+        if (!g)
+            return GR_ERR_NOMEM;
+        *a[q] = g;
+    }
+    nb->cap_near = cap;
+    return GR_OK;
+}
+
+/* The pairs whose gap is below margin now. A pair left out is not touching now, so what
+ * the scan would do to it this step is done here: a contact that ended forgets its
+ * history. */
+int gr_neigh_near(gr_neigh *nb, const gr_particles *p, double margin, size_t state_size,
+                  gr_diag *d)
+{
+    const double *x = p->x[0], *y = p->x[1], *z = p->dim == 3 ? p->x[2] : NULL;
+    size_t m = 0;
+    nb->near_ok = false;
+    if (near_reserve(nb, nb->npairs / 2 + 1))
+        goto nomem;
+    for (size_t k = 0; k < nb->npairs; k++) {
+        int32_t i = nb->row[k], j = nb->j[k];
+        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z ? z[i] - z[j] : 0.0;
+        double reach = p->r[i] + p->r[j] + margin;
+        if (dx * dx + dy * dy + dz * dz < reach * reach) {
+            if (m == nb->cap_near && near_reserve(nb, m + 1))
+                goto nomem;
+            nb->near_i[m] = i;
+            nb->near_j[m] = j;
+            nb->near_k[m++] = (int32_t)k;
+        } else if (nb->touch[k]) {
+            nb->touch[k] = 0;
+            memset(nb->hist + k * state_size, 0, state_size);
+        }
+    }
+    nb->nnear = m;
+    nb->near_ok = true;
+    nb->near_refreshes++;
+    return GR_OK;
+nomem:
+    return gr_diag_set(d, GR_ERR_NOMEM, "out of memory listing the near pairs (%zu pairs)",
+                       nb->npairs);
+}
+
+/* the first near pair whose list index is k or more */
+size_t gr_neigh_near_first(const gr_neigh *nb, size_t k)
+{
+    size_t lo = 0, hi = nb->nnear;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if ((size_t)nb->near_k[mid] < k)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
 }
 
 bool gr_neigh_stale(const gr_neigh *nb, const gr_particles *p)
@@ -235,6 +304,9 @@ void gr_neigh_free(gr_neigh *nb)
     free(nb->row);
     free(nb->hist);
     free(nb->touch);
+    free(nb->near_i);
+    free(nb->near_j);
+    free(nb->near_k);
     memset(nb, 0, sizeof *nb);
 }
 
@@ -271,6 +343,7 @@ int gr_neigh_compact(gr_neigh *nb, const unsigned char *kill, size_t n_old, size
     nb->start[row] = out;
     nb->nrows = row;
     nb->npairs = out;
+    nb->near_ok = false;
     free(map);
     return fill_rows(nb) ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory") : GR_OK;
 }
@@ -357,6 +430,7 @@ static int permute_list(gr_neigh *nb, const int32_t *where, size_t state_size, g
     nb->hist = hist;
     nb->touch = touch;
     nb->cap_pairs = np;
+    nb->near_ok = false;
     return fill_rows(nb) ? gr_diag_set(d, GR_ERR_NOMEM, "out of memory sorting particles")
                          : GR_OK;
 }

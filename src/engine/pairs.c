@@ -378,34 +378,45 @@ static size_t partner_bytes(const gr_sim *sim)
  * (2.1 MB of partner arrays), broke even at 11 700 (1.1 MB) and lost 2.7 % at 5 900 */
 #define GR_PF_MIN_BYTES_3D (3u << 19)
 
+/* 'near': the scan walks the near pairs (nb->near_*, each with its list index k) instead
+ * of every listed pair */
 __attribute__((always_inline)) static inline int
 scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_diag *d,
-          const bool d3, const bool pf)
+          const bool d3, const bool pf, const bool near)
 {
     const gr_particles *p = &sim->p;
     gr_neigh *nb = &sim->nb;
     const size_t S = sim->chain.state_size;
     const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
     const double *restrict r = p->r;
-    const int32_t *restrict nj = nb->j, *restrict row = nb->row;
+    const int32_t *restrict nj = near ? nb->near_j : nb->j;
+    const int32_t *restrict row = near ? nb->near_i : nb->row;
+    const int32_t *restrict nk = nb->near_k;
     unsigned char *restrict touch = nb->touch, *hist = nb->hist;
     size_t used = 0;
     partner_lines pl;
     partner_arrays(sim, &pl);
-    const size_t last = nb->npairs ? nb->npairs - 1 : 0;
+    size_t q0 = nb->start[r0], q1 = nb->start[r1], len = nb->npairs;
+    if (near) {
+        q0 = gr_neigh_near_first(nb, q0);
+        q1 = gr_neigh_near_first(nb, q1);
+        len = nb->nnear;
+    }
+    const size_t last = len ? len - 1 : 0;
     size_t front = 0;   /* partners below it have been prefetched or read */
     /* one loop over the rows' pairs, each with its row index: a loop over rows, then
      * their pairs, paid a mispredicted exit for each row of four pairs or so */
-    for (size_t k = nb->start[r0], k1 = nb->start[r1]; k < k1; k++) {
+    for (size_t q = q0; q < q1; q++) {
         if (pf) {
-            size_t ahead = (size_t)nj[k + GR_PF_AHEAD < last ? k + GR_PF_AHEAD : last];
+            size_t ahead = (size_t)nj[q + GR_PF_AHEAD < last ? q + GR_PF_AHEAD : last];
             if (ahead >= front) {
-                for (int q = 0; q < pl.n; q++)
-                    __builtin_prefetch(pl.base[q] + ahead * pl.size[q]);
+                for (int a = 0; a < pl.n; a++)
+                    __builtin_prefetch(pl.base[a] + ahead * pl.size[a]);
                 front = ahead + GR_PF_SPAN;
             }
         }
-        int32_t i = row[k], j = nj[k];
+        size_t k = near ? (size_t)nk[q] : q;
+        int32_t i = row[q], j = nj[q];
         double dx = x[i] - x[j], dy = y[i] - y[j], dz = d3 ? z[i] - z[j] : 0;
         double rs = r[i] + r[j];
         /* written without a branch on the contact test, which about half the pairs
@@ -441,11 +452,34 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
 {
     bb->wall = -1;
     bool pf = sim->p.n * partner_bytes(sim) > (sim->dim == 3 ? GR_PF_MIN_BYTES_3D : GR_PF_MIN_BYTES);
-    if (sim->dim == 3)
-        return pf ? scan_rows(sim, bb, r0, r1, o, d, true, true)
-                  : scan_rows(sim, bb, r0, r1, o, d, true, false);
-    return pf ? scan_rows(sim, bb, r0, r1, o, d, false, true)
-              : scan_rows(sim, bb, r0, r1, o, d, false, false);
+    bool near = sim->nb.near_ok;
+#define SCAN(D3, PF, NEAR) scan_rows(sim, bb, r0, r1, o, d, D3, PF, NEAR)
+    switch ((sim->dim == 3) << 2 | pf << 1 | near) {
+    case 0: return SCAN(false, false, false);
+    case 1: return SCAN(false, false, true);
+    case 2: return SCAN(false, true, false);
+    case 3: return SCAN(false, true, true);
+    case 4: return SCAN(true, false, false);
+    case 5: return SCAN(true, false, true);
+    case 6: return SCAN(true, true, false);
+    default: return SCAN(true, true, true);
+    }
+#undef SCAN
+}
+
+/* The near pairs refreshed when some particle may have moved half their margin since the
+ * last refresh (or the list changed): until then no other listed pair can touch. */
+static int near_pairs(gr_sim *sim, gr_diag *d)
+{
+    if (!(sim->near_margin > 0)) {
+        sim->nb.near_ok = false;
+        return GR_OK;
+    }
+    if (sim->nb.near_ok && sim->near_bound < 0.5 * sim->near_margin * (1 - 1e-9))
+        return GR_OK;
+    int rc = gr_neigh_near(&sim->nb, &sim->p, sim->near_margin, sim->chain.state_size, d);
+    sim->near_bound = rc ? INFINITY : 0;
+    return rc;
 }
 
 /* ---- the parallel pass ---------------------------------------------------------------
@@ -848,6 +882,8 @@ int gr_contact_forces(gr_sim *sim, double kick_h, bool defer, gr_diag *d)
     int rc;   /* nothing is pending here: advance() or gr_sim_compute_forces() settled it */
     if (gr_sim_needs_bounds(sim) && (!sim->deg_ok || sim->deg_build != sim->nb.builds) &&
         (rc = gr_contact_bounds(sim, d)))
+        return rc;
+    if ((rc = near_pairs(sim, d)))
         return rc;
     gr_pair_rec_open(sim);
     if (sim->pool && sim->nb.npairs > 4096) {

@@ -64,7 +64,7 @@ int gr_sim_new(gr_sim_def *def, gr_sim **out, gr_diag *d)
         release_def(def, 0, &def->chain);
         return gr_diag_set(d, GR_ERR_NOMEM, "out of memory");
     }
-    sim->drift_bound = INFINITY;   /* no step has bounded the displacements yet */
+    sim->drift_bound = sim->near_bound = INFINITY;   /* no step has bounded them yet */
     sim->log = def->log ? def->log : stderr;
     sim->dim = def->dim;
     memcpy(sim->mats, def->mats, sizeof sim->mats);
@@ -136,6 +136,7 @@ int gr_sim_start(gr_sim *sim, const gr_sim_tuning *t, gr_diag *d)
     sim->dt = t->dt;
     sim->integrator = t->integrator;
     sim->nb.skin = t->skin;
+    sim->near_margin = t->near_margin;
     sim->check_every = t->check_every;
     sim->escape_delete = t->escape_delete;
     sim->guard = (gr_guards){.every = t->guard_every, .max_overlap = t->max_overlap,
@@ -357,6 +358,14 @@ void gr_sim_neighbour_stats(const gr_sim *sim, long *builds, long *checks)
 {
     *builds = (long)sim->nb.builds;
     *checks = sim->skin_checks;
+}
+
+void gr_sim_near_stats(const gr_sim *sim, long *refreshes, long *near, long *listed)
+{
+    bool on = sim->near_margin > 0;
+    *refreshes = on ? (long)sim->nb.near_refreshes : 0;
+    *near = on ? (long)sim->nb.nnear : 0;
+    *listed = on ? (long)sim->nb.npairs : 0;
 }
 
 double *gr_sim_field_mut(gr_sim *sim, gr_field f, int axis)

@@ -63,6 +63,7 @@ typedef struct gr_sim_tuning {
     double dt;
     int integrator;            /* 0 velocity Verlet, 1 symplectic Euler */
     double skin;               /* neighbour skin, m */
+    double near_margin;        /* gap of the pairs the scan walks, m (<= skin); 0: all */
     int threads;               /* worker threads; <= 0: the cores this process may use */
     long check_every;          /* escape check period in steps; 0 never */
     bool escape_delete;        /* an escaped particle is deleted instead of stopping the run */

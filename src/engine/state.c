@@ -455,7 +455,7 @@ void gr_sim_state_commit(gr_sim *sim, gr_state_image *im)
     sim->step = im->h.step;
     sim->forces_valid = true;    /* saved with the state */
     sim->rec_pass = 0;           /* the pair forces were not: none recorded for it */
-    sim->drift_bound = INFINITY;
+    sim->drift_bound = sim->near_bound = INFINITY;
     sim->pend_reduce = sim->pend_kick = false;
     gr_state_image_free(im);
 }

@@ -32,6 +32,7 @@ static void reset_forces(gr_sim *sim, size_t lo, size_t hi)
 int gr_sim_compute_forces(gr_sim *sim, gr_diag *d)
 {
     gr_sim_settle(sim);   /* a pending kick needs the forces about to be replaced */
+    sim->near_bound = INFINITY;   /* called outside the steps: positions may be new */
     reset_forces(sim, 0, sim->p.n);
     int rc = gr_contact_forces(sim, 0, false, d);
     sim->forces_valid = rc == GR_OK;
@@ -223,6 +224,7 @@ static bool skin_test(gr_sim *sim, double v2max, double xmax, double dt)
     const double half = 0.5 * sim->nb.skin;
     double grow = fabs(dt) * sqrt(v2max) * (1 + 1e-12) + 8 * DBL_EPSILON * xmax;
     sim->drift_bound += grow;
+    sim->near_bound += grow;
     if (sim->drift_bound < half * (1 - 1e-9))
         return false;
     double d2 = max_displacement2(sim);
@@ -321,7 +323,7 @@ int gr_sim_step(gr_sim *sim, long nsteps, gr_diag *d)
             return rc;
     }
     gr_sim_settle(sim);
-    sim->drift_bound = INFINITY;   /* the caller may have moved particles since */
+    sim->drift_bound = sim->near_bound = INFINITY;   /* the caller may have moved them */
     for (long k = 0; k < nsteps; k++) {
         int rc = one_step(sim, k + 1 < nsteps, d);
         if (rc)
@@ -337,7 +339,7 @@ int gr_sim_step_deferred(gr_sim *sim, gr_diag *d)
 
 void gr_sim_positions_changed(gr_sim *sim)
 {
-    sim->drift_bound = INFINITY;
+    sim->drift_bound = sim->near_bound = INFINITY;
 }
 
 /* forces are computed once per state: a second evaluation would advance the history springs

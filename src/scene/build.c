@@ -16,6 +16,7 @@ typedef struct scene_parts {
     double frac;               /* time.fraction of the Rayleigh time */
     bool auto_step;
     double skin;               /* of the largest radius */
+    double near;               /* of the skin */
 } scene_parts;
 
 static int read_materials(const gr_scenario *sc, gr_sim_def *def, gr_diag *d)
@@ -192,9 +193,12 @@ static int read_boundary(const gr_scenario *sc, gr_sim_tuning *t, gr_diag *d)
 static int read_neighbor(const gr_scenario *sc, scene_parts *sp, gr_diag *d)
 {
     const config_setting_t *nb = config_lookup(&sc->cfg, "neighbor");
-    sp->skin = 0.5;   /* of the largest radius; see bench/ for the measurement */
+    sp->skin = 0.5;   /* of the largest radius; docs/performance.md has the measurements */
+    sp->near = 0.1;   /* of the skin; the same */
     int rc = gr_sc_keys_of(sc, nb, "neighbor", "neighbor", d);
-    return rc ? rc : gr_sc_number(sc, nb, "skin", &sp->skin, d);
+    if (!rc)
+        rc = gr_sc_number(sc, nb, "skin", &sp->skin, d);
+    return rc ? rc : gr_sc_number(sc, nb, "near", &sp->near, d);
 }
 
 static int read_time(gr_run *run, scene_parts *sp, gr_diag *d)
@@ -555,6 +559,7 @@ int gr_run_build(gr_run *run, gr_diag *d)
     if (rc)
         return rc;
     sp.tune.skin = sp.skin * gr_sim_max_radius(run->sim);
+    sp.tune.near_margin = sp.near * sp.tune.skin;
     sp.tune.threads = run->opt.threads;
     sp.tune.wall_full_scan = run->opt.wall_full_scan != 0;
     rc = gr_sim_start(run->sim, &sp.tune, d);

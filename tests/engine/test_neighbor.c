@@ -216,6 +216,76 @@ static void bound_rebuilds_when_comparing_would(void **state)
     free(r);
 }
 
+/* The pair scan walks only the near pairs (neighbor.near, a fraction of the skin), refreshed
+ * when some particle may have moved half their margin: the contacts are the same pairs in
+ * the same order as a scan of every listed pair, so the runs agree to the bit, with one
+ * thread and two, while the particles stream through each other (1 m/s against a margin
+ * of 0.05 mm: a refresh every few steps, and list builds between). */
+static void near_run(const char *text, int threads, const char *near, t_sim *t)
+{
+    sbuf b = {0};
+    sb_add(&b, "%sneighbor = { near = %s; };\n", text, near);
+    t_sim_open_threads(t, b.s, threads);
+    free(b.s);
+    t_step(t->sim, 150);
+}
+
+static void near_pairs_same_bits(void **state)
+{
+    (void)state;
+    rng_state = 6;
+    size_t n = 1500;
+    sbuf b = {0};
+    sb_add(&b, "dimension = 3;\n");
+    sb_materials(&b, &jelly, 1);
+    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; tangential = { law = \"coulomb\"; "
+              "mu = 0.5; kt = 1.0; }; };\n");
+    sb_add(&b, "guards = { check_every = 0; };\nchecks = { initial = false; };\n");
+    sb_add(&b, "particles = ( { generator = \"points\"; ");
+    double *x = malloc(3 * n * sizeof *x), *v = malloc(3 * n * sizeof *v), *r = malloc(n * sizeof *r);
+    assert_true(x && v && r);
+    for (size_t i = 0; i < n; i++) {
+        r[i] = uniform(R_MIN, R_MAX);
+        for (int a = 0; a < 3; a++) {
+            x[3 * i + a] = uniform(0.0, 0.016);
+            v[3 * i + a] = uniform(-V_MAX, V_MAX);
+        }
+    }
+    sb_list(&b, "x", x, 3 * n);
+    sb_list(&b, "r", r, n);
+    sb_list(&b, "v", v, 3 * n);
+    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    for (int threads = 1; threads <= 2; threads++) {
+        t_sim all, near;
+        near_run(b.s, threads, "0.0", &all);
+        near_run(b.s, threads, "0.1", &near);
+        long ra, na, la, rn, nn, ln, builds, checks;
+        gr_sim_near_stats(all.sim, &ra, &na, &la);
+        gr_sim_near_stats(near.sim, &rn, &nn, &ln);
+        gr_sim_neighbour_stats(near.sim, &builds, &checks);
+        print_message("%d thread(s): near pairs refreshed %ld times, %ld of %ld listed; %ld "
+                      "builds; %zu contacts\n", threads, rn, nn, ln, builds,
+                      gr_sim_contact_count(near.sim));
+        assert_int_equal(ra, 0);          /* near = 0: every listed pair scanned */
+        assert_true(rn > 2 * builds);     /* refreshed between builds, not only at them */
+        assert_true(nn < ln);             /* and fewer pairs than the list */
+        assert_true(gr_sim_contact_count(near.sim) > n / 4);
+        assert_int_equal(gr_sim_contact_count(near.sim), brute_force_contacts(near.sim));
+        for (int a = 0; a < 3; a++) {
+            assert_memory_equal(gr_sim_field(all.sim, GR_FIELD_POSITION, a),
+                                gr_sim_field(near.sim, GR_FIELD_POSITION, a), n * sizeof(double));
+            assert_memory_equal(gr_sim_field(all.sim, GR_FIELD_VELOCITY, a),
+                                gr_sim_field(near.sim, GR_FIELD_VELOCITY, a), n * sizeof(double));
+        }
+        t_sim_close(&all);
+        t_sim_close(&near);
+    }
+    free(b.s);
+    free(x);
+    free(v);
+    free(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -224,6 +294,7 @@ int main(void)
         cmocka_unit_test(packing_3d_outliers),
         cmocka_unit_test(packing_2d_outliers),
         cmocka_unit_test(bound_rebuilds_when_comparing_would),
+        cmocka_unit_test(near_pairs_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -436,6 +436,11 @@ static int run_sim(gr_run *run, const run_args *a)
         gr_sim_neighbour_stats(sim, &builds, &checks);
         fprintf(stderr, "granite: neighbour list built %ld times; positions compared with it "
                 "on %ld steps\n", builds, checks);
+        long refreshes, near, listed;
+        gr_sim_near_stats(sim, &refreshes, &near, &listed);
+        if (refreshes > 0)
+            fprintf(stderr, "granite: near pairs refreshed %ld times (%ld of %ld listed pairs "
+                    "at the last)\n", refreshes, near, listed);
     }
     return EXIT_OK;
 }
