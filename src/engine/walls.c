@@ -341,8 +341,9 @@ static void finish_stats(const gr_sim *sim, gr_wall *w)
 /* A fixed boundary is asked once per neighbour build which particles it touches with their
  * radii grown by the skin. Until the next build no particle moves more than half the skin
  * (that is what triggers a build), so no other particle can reach the wall; each step then
- * asks only about these. They stay in index order, so a step reports its contacts in the
- * same order as a scan of every particle, and results are identical to the bit. */
+ * asks only about these. They are kept in id order (order_by_id), which is index order until
+ * a spatial sort moves the particles: each particle's contacts, and so its sums, are those
+ * of a scan of every particle, to the bit. */
 
 typedef struct cand_ctx {
     unsigned char *mark;       /* n entries: 1 for a candidate */
@@ -403,6 +404,41 @@ static bool wall_fixed(const gr_wall *w)
     return boundary_fixed(w) && !w->full_scan;
 }
 
+/* The candidates in particle id order, so that a step's contacts arrive in the order of the
+ * wall's history keys (id, element) and its list needs no sort. In index order, which is
+ * id order until a spatial sort moves particles, every step after such a sort sorted its
+ * list through a permutation: 4.5 % of the 3D column's step at a sort cell other than its
+ * packing's. The order of the contacts does not change a particle's sums (each gets at
+ * most one contact per element of a wall, in the boundary's order). */
+typedef struct id_at {
+    int32_t id, at;
+} id_at;
+
+static int id_at_cmp(const void *a, const void *b)
+{
+    int32_t x = ((const id_at *)a)->id, y = ((const id_at *)b)->id;
+    return (x > y) - (x < y);
+}
+
+static int order_by_id(int32_t *cand, size_t n, const int32_t *id)
+{
+    size_t k = 1;
+    while (k < n && id[cand[k - 1]] < id[cand[k]])
+        k++;
+    if (k >= n)
+        return GR_OK;   /* already in id order: no sort has moved the particles */
+    id_at *ia = malloc(n * sizeof *ia);
+    if (!ia)
+        return GR_ERR_NOMEM;
+    for (size_t q = 0; q < n; q++)
+        ia[q] = (id_at){id[cand[q]], cand[q]};
+    qsort(ia, n, sizeof *ia, id_at_cmp);
+    for (size_t q = 0; q < n; q++)
+        cand[q] = ia[q].at;
+    free(ia);
+    return GR_OK;
+}
+
 static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
 {
     const gr_particles *p = &sim->p;
@@ -438,6 +474,8 @@ static int find_candidates(gr_sim *sim, gr_wall *w, gr_diag *d)
         if (c.mark[i])
             w->cand[w->ncand++] = (int32_t)i;
     free(c.mark);
+    if (!rc)
+        rc = order_by_id(w->cand, w->ncand, p->id);
     if (rc == GR_ERR_NOMEM)
         gr_diag_set(d, rc, "out of memory in wall '%s'", w->name);
     if (rc)
