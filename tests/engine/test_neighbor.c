@@ -156,6 +156,38 @@ static void packing_2d_outliers(void **state)
     packing(2, 0.06, 20, 4, 1);
 }
 
+/* A scene of n random points in [0, side]^dim: radii U[R_MIN, R_MAX], velocity components
+ * U[-V_MAX, V_MAX], scaled by 'slow' for all but every 50th particle; 'contact' the laws.
+ * Returns the text (the caller frees it). */
+static char *random_points(int dim, size_t n, double side, double slow, const char *contact)
+{
+    sbuf b = {0};
+    sb_add(&b, "dimension = %d;\n", dim);
+    sb_materials(&b, &jelly, 1);
+    sb_add(&b, "contact = { %s };\n", contact);
+    sb_add(&b, "guards = { check_every = 0; };\n");
+    sb_add(&b, "checks = { initial = false; };\n");   /* random points overlap */
+    sb_add(&b, "particles = ( { generator = \"points\"; ");
+    size_t nd = n * (size_t)dim;
+    double *x = malloc(nd * sizeof *x), *v = malloc(nd * sizeof *v), *r = malloc(n * sizeof *r);
+    assert_true(x && v && r);
+    for (size_t i = 0; i < n; i++) {
+        r[i] = uniform(R_MIN, R_MAX);
+        for (int a = 0; a < dim; a++) {
+            x[i * (size_t)dim + a] = uniform(0.0, side);
+            v[i * (size_t)dim + a] = uniform(-V_MAX, V_MAX) * (i % 50 == 0 ? 1.0 : slow);
+        }
+    }
+    sb_list(&b, "x", x, nd);
+    sb_list(&b, "r", r, n);
+    sb_list(&b, "v", v, nd);
+    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    free(x);
+    free(v);
+    free(r);
+    return b.s;
+}
+
 /* The step compares every position with the list's reference only when a bound on the
  * displacements (the largest speed of each step times dt, summed) says that one might have
  * moved half the skin. Rebuilding must happen at exactly the steps where comparing every
@@ -167,31 +199,12 @@ static void bound_rebuilds_when_comparing_would(void **state)
     (void)state;
     rng_state = 5;
     size_t n = 600;
-    sbuf b = {0};
-    sb_add(&b, "dimension = 2;\n");
-    sb_materials(&b, &jelly, 1);
-    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; };\n");
-    sb_add(&b, "guards = { check_every = 0; };\n");
-    sb_add(&b, "particles = ( { generator = \"points\"; ");
-    double *x = malloc(2 * n * sizeof *x), *v = malloc(2 * n * sizeof *v), *r = malloc(n * sizeof *r);
-    assert_true(x && v && r);
-    for (size_t i = 0; i < n; i++) {
-        r[i] = uniform(R_MIN, R_MAX);
-        for (int a = 0; a < 2; a++) {
-            x[2 * i + a] = uniform(0.0, 0.04);
-            /* a few fast particles set the bound; the rest are slow */
-            v[2 * i + a] = uniform(-V_MAX, V_MAX) * (i % 50 == 0 ? 1.0 : 0.1);
-        }
-    }
-    sb_list(&b, "x", x, 2 * n);
-    sb_list(&b, "r", r, n);
-    sb_list(&b, "v", v, 2 * n);
-    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
-    sb_add(&b, "checks = { initial = false; };\n");   /* random points overlap */
+    /* a few fast particles set the bound; the rest are slow */
+    char *text = random_points(2, n, 0.04, 0.1, "normal = { law = \"hertz\"; };");
     t_sim one, many;
-    t_sim_open_threads(&one, b.s, 1);
-    t_sim_open_threads(&many, b.s, 1);
-    free(b.s);
+    t_sim_open_threads(&one, text, 1);
+    t_sim_open_threads(&many, text, 1);
+    free(text);
     const long steps = 400;
     t_step(one.sim, steps);
     for (long k = 0; k < steps; k++)
@@ -211,9 +224,6 @@ static void bound_rebuilds_when_comparing_would(void **state)
     assert_int_equal(gr_sim_contact_count(one.sim), brute_force_contacts(one.sim));
     t_sim_close(&one);
     t_sim_close(&many);
-    free(x);
-    free(v);
-    free(r);
 }
 
 /* The pair scan walks only the near pairs (neighbor.near, a fraction of the skin), refreshed
@@ -235,30 +245,12 @@ static void near_pairs_same_bits(void **state)
     (void)state;
     rng_state = 6;
     size_t n = 1500;
-    sbuf b = {0};
-    sb_add(&b, "dimension = 3;\n");
-    sb_materials(&b, &jelly, 1);
-    sb_add(&b, "contact = { normal = { law = \"hertz\"; }; tangential = { law = \"coulomb\"; "
-              "mu = 0.5; kt = 1.0; }; };\n");
-    sb_add(&b, "guards = { check_every = 0; };\nchecks = { initial = false; };\n");
-    sb_add(&b, "particles = ( { generator = \"points\"; ");
-    double *x = malloc(3 * n * sizeof *x), *v = malloc(3 * n * sizeof *v), *r = malloc(n * sizeof *r);
-    assert_true(x && v && r);
-    for (size_t i = 0; i < n; i++) {
-        r[i] = uniform(R_MIN, R_MAX);
-        for (int a = 0; a < 3; a++) {
-            x[3 * i + a] = uniform(0.0, 0.016);
-            v[3 * i + a] = uniform(-V_MAX, V_MAX);
-        }
-    }
-    sb_list(&b, "x", x, 3 * n);
-    sb_list(&b, "r", r, n);
-    sb_list(&b, "v", v, 3 * n);
-    sb_add(&b, "} );\ntime = { step = %.17e; };\n", DT);
+    char *text = random_points(3, n, 0.016, 1.0, "normal = { law = \"hertz\"; }; tangential "
+                               "= { law = \"coulomb\"; mu = 0.5; kt = 1.0; };");
     for (int threads = 1; threads <= 2; threads++) {
         t_sim all, near;
-        near_run(b.s, threads, "0.0", &all);
-        near_run(b.s, threads, "0.1", &near);
+        near_run(text, threads, "0.0", &all);
+        near_run(text, threads, "0.1", &near);
         long ra, na, la, rn, nn, ln, builds, checks;
         gr_sim_near_stats(all.sim, &ra, &na, &la);
         gr_sim_near_stats(near.sim, &rn, &nn, &ln);
@@ -280,10 +272,7 @@ static void near_pairs_same_bits(void **state)
         t_sim_close(&all);
         t_sim_close(&near);
     }
-    free(b.s);
-    free(x);
-    free(v);
-    free(r);
+    free(text);
 }
 
 int main(void)
