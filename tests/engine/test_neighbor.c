@@ -11,6 +11,7 @@
  * forces a rebuild) while the contacts keep changing. */
 #include "t_scene.h"
 
+#include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -157,9 +158,10 @@ static void packing_2d_outliers(void **state)
 }
 
 /* A scene of n random points in [0, side]^dim: radii U[R_MIN, R_MAX], velocity components
- * U[-V_MAX, V_MAX], scaled by 'slow' for all but every 50th particle; 'contact' the laws.
+ * U[-vmax, vmax], scaled by 'slow' for all but every 50th particle; 'contact' the laws.
  * Returns the text (the caller frees it). */
-static char *random_points(int dim, size_t n, double side, double slow, const char *contact)
+static char *random_points(int dim, size_t n, double side, double vmax, double slow,
+                           const char *contact)
 {
     sbuf b = {0};
     sb_add(&b, "dimension = %d;\n", dim);
@@ -175,7 +177,7 @@ static char *random_points(int dim, size_t n, double side, double slow, const ch
         r[i] = uniform(R_MIN, R_MAX);
         for (int a = 0; a < dim; a++) {
             x[i * (size_t)dim + a] = uniform(0.0, side);
-            v[i * (size_t)dim + a] = uniform(-V_MAX, V_MAX) * (i % 50 == 0 ? 1.0 : slow);
+            v[i * (size_t)dim + a] = uniform(-vmax, vmax) * (i % 50 == 0 ? 1.0 : slow);
         }
     }
     sb_list(&b, "x", x, nd);
@@ -200,7 +202,7 @@ static void bound_rebuilds_when_comparing_would(void **state)
     rng_state = 5;
     size_t n = 600;
     /* a few fast particles set the bound; the rest are slow */
-    char *text = random_points(2, n, 0.04, 0.1, "normal = { law = \"hertz\"; };");
+    char *text = random_points(2, n, 0.04, V_MAX, 0.1, "normal = { law = \"hertz\"; };");
     t_sim one, many;
     t_sim_open_threads(&one, text, 1);
     t_sim_open_threads(&many, text, 1);
@@ -229,38 +231,40 @@ static void bound_rebuilds_when_comparing_would(void **state)
 /* The pair scan walks only the near pairs (neighbor.near, a fraction of the skin), refreshed
  * when some particle may have moved half their margin: the contacts are the same pairs in
  * the same order as a scan of every listed pair, so the runs agree to the bit, with one
- * thread and two, while the particles stream through each other (1 m/s against a margin
- * of 0.05 mm: a refresh every few steps, and list builds between). */
-static void near_run(const char *text, int threads, const char *near, t_sim *t)
+ * thread and two. At 0.1 m/s against a margin of 0.05 mm the near pairs last about 14
+ * steps, and the list about 150. At 1 m/s they would last one or two: the step gives them
+ * up until the next build (a refresh costs about two scans), with the same bits. */
+static void near_run(const char *text, int threads, const char *near, long steps, t_sim *t)
 {
     sbuf b = {0};
     sb_add(&b, "%sneighbor = { near = %s; };\n", text, near);
     t_sim_open_threads(t, b.s, threads);
     free(b.s);
-    t_step(t->sim, 150);
+    t_step(t->sim, steps);
 }
 
-static void near_pairs_same_bits(void **state)
+static void near_same_bits(double vmax, long steps, bool given_up)
 {
-    (void)state;
-    rng_state = 6;
     size_t n = 1500;
-    char *text = random_points(3, n, 0.016, 1.0, "normal = { law = \"hertz\"; }; tangential "
-                               "= { law = \"coulomb\"; mu = 0.5; kt = 1.0; };");
+    char *text = random_points(3, n, 0.016, vmax, 1.0, "normal = { law = \"hertz\"; }; "
+                               "tangential = { law = \"coulomb\"; mu = 0.5; kt = 1.0; };");
     for (int threads = 1; threads <= 2; threads++) {
         t_sim all, near;
-        near_run(text, threads, "0.0", &all);
-        near_run(text, threads, "0.1", &near);
+        near_run(text, threads, "0.0", steps, &all);
+        near_run(text, threads, "0.1", steps, &near);
         long ra, na, la, rn, nn, ln, builds, checks;
         gr_sim_near_stats(all.sim, &ra, &na, &la);
         gr_sim_near_stats(near.sim, &rn, &nn, &ln);
         gr_sim_neighbour_stats(near.sim, &builds, &checks);
-        print_message("%d thread(s): near pairs refreshed %ld times, %ld of %ld listed; %ld "
-                      "builds; %zu contacts\n", threads, rn, nn, ln, builds,
+        print_message("%.1f m/s, %d thread(s): near pairs refreshed %ld times, %ld of %ld "
+                      "listed; %ld builds; %zu contacts\n", vmax, threads, rn, nn, ln, builds,
                       gr_sim_contact_count(near.sim));
         assert_int_equal(ra, 0);          /* near = 0: every listed pair scanned */
-        assert_true(rn > 2 * builds);     /* refreshed between builds, not only at them */
-        assert_true(nn < ln);             /* and fewer pairs than the list */
+        if (given_up)                     /* one refresh a build, or two when given up */
+            assert_true(rn <= 2 * builds + 1);
+        else                              /* refreshed between builds, not only at them */
+            assert_true(rn > 4 * builds);
+        assert_true(nn < ln);
         assert_true(gr_sim_contact_count(near.sim) > n / 4);
         assert_int_equal(gr_sim_contact_count(near.sim), brute_force_contacts(near.sim));
         for (int a = 0; a < 3; a++) {
@@ -275,6 +279,20 @@ static void near_pairs_same_bits(void **state)
     free(text);
 }
 
+static void near_pairs_same_bits(void **state)
+{
+    (void)state;
+    rng_state = 6;
+    near_same_bits(0.1, 600, false);
+}
+
+static void near_pairs_given_up_when_outrun(void **state)
+{
+    (void)state;
+    rng_state = 7;
+    near_same_bits(V_MAX, 150, true);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -284,6 +302,7 @@ int main(void)
         cmocka_unit_test(packing_2d_outliers),
         cmocka_unit_test(bound_rebuilds_when_comparing_would),
         cmocka_unit_test(near_pairs_same_bits),
+        cmocka_unit_test(near_pairs_given_up_when_outrun),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
