@@ -200,6 +200,7 @@ struct gr_sim {
     double near_margin;        /* their gap, metres; 0: the scan walks the whole list */
     long near_step;            /* the step of their last refresh */
     size_t near_off;           /* builds + 1 of a list they were given up for; 0: none */
+    int near_short;            /* refreshes in a row that came soon after the last */
     long skin_checks;          /* steps that compared the positions with the reference */
     /* tunnelling: every check_every steps (0 never) particles outside a wall stop the run,
      * or with escape_delete are removed */

@@ -216,7 +216,6 @@ int gr_neigh_build(gr_neigh *nb, const gr_particles *p, size_t state_size, gr_di
     for (int a = 0; a < p->dim; a++)
         memcpy(p->x0[a], p->x[a], p->n * sizeof(double));
     nb->builds++;
-    nb->near_ok = false;
     return GR_OK;
 nomem:
     free(g.start);

@@ -472,7 +472,8 @@ static int pairs_range(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, rang
  * walks the whole list and writes the near one, about two scans: in a flow fast enough to
  * need one every few steps it costs more than it saves (a belt at 2 m/s under the 3D column,
  * a refresh every 6 steps: 0.971x), so when the margin lasted fewer than GR_NEAR_MIN_STEPS
- * the scan walks the whole list until the next build, which tries again. */
+ * (or a caller reset the bound that soon twice in a row) the scan walks the whole list until
+ * the next build, which tries again. */
 #define GR_NEAR_MIN_STEPS 12
 static int near_pairs(gr_sim *sim, gr_diag *d)
 {
@@ -483,11 +484,18 @@ static int near_pairs(gr_sim *sim, gr_diag *d)
     }
     if (nb->near_ok && sim->near_bound < 0.5 * sim->near_margin * (1 - 1e-9))
         return GR_OK;
-    if (nb->near_ok && sim->near_bound < INFINITY &&
-        sim->step - sim->near_step < GR_NEAR_MIN_STEPS) {   /* outrun by the flow */
-        sim->near_off = nb->builds + 1;
-        nb->near_ok = false;
-        return GR_OK;
+    /* outrun by the flow, or twice in a row by a caller that resets the bound (moving
+     * particles, or stepping one step a call) more often than that: once is a stage start */
+    if (nb->near_ok) {
+        bool shortly = sim->step - sim->near_step < GR_NEAR_MIN_STEPS;
+        bool forced = !(sim->near_bound < INFINITY);
+        sim->near_short = !shortly ? 0 : forced ? sim->near_short + 1 : 2;
+        if (sim->near_short >= 2) {
+            sim->near_short = 0;
+            sim->near_off = nb->builds + 1;
+            nb->near_ok = false;
+            return GR_OK;
+        }
     }
     int rc = gr_neigh_near(nb, &sim->p, sim->near_margin, sim->chain.state_size, d);
     sim->near_bound = rc ? INFINITY : 0;

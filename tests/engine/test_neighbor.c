@@ -220,6 +220,12 @@ static void bound_rebuilds_when_comparing_would(void **state)
     assert_true(b1 >= 4);          /* 4 mm at 1 m/s: several half skins */
     assert_true(cm >= steps);      /* every call compared */
     assert_true(c1 < steps / 4);   /* the bound spared most comparisons */
+    /* one step a call resets the near pairs' bound too: refreshed at most three times a
+     * build, not every call (each refresh costs about two scans) */
+    long rm, nm, lm;
+    gr_sim_near_stats(many.sim, &rm, &nm, &lm);
+    print_message("one step a call: near pairs refreshed %ld times\n", rm);
+    assert_true(rm > 0 && rm <= 3 * bm + 1);
     for (int a = 0; a < 2; a++)
         assert_memory_equal(gr_sim_field(one.sim, GR_FIELD_POSITION, a),
                             gr_sim_field(many.sim, GR_FIELD_POSITION, a), n * sizeof(double));
