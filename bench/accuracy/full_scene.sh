@@ -8,11 +8,15 @@
 #   bench/accuracy/full_scene.sh            # SEEDS=3 fast runs + the paper run
 #   SCENARIO=studies/belt_vortex/scenarios/belt_vortex_psi0.cfg SEEDS=1 PAPER=0 \
 #     bench/accuracy/full_scene.sh          # the psi = 0 scene's report, fast preset only
+#   E=1e8 PAPER_DIR=<paper run> bench/accuracy/full_scene.sh
+#                                           # a stiffer candidate preset against the paper run
 # Environment: SEEDS (3), LOADING (loading-stage duration, s; default the scenario's),
 # OUT (build/bench-full-scene), THREADS (1), PAPER_DIR (reuse a finished paper run's
 # folder instead of running it: the paper run takes hours on 2 cores), PAPER=0 (no paper
 # run), SCENARIO (a scenario file instead of the embedded default; its runs are named
-# after it), BUILD (build).
+# after it), BUILD (build), E (the particles' Young's modulus in Pa instead of the
+# scenario's; the runs are named E<value>_fast_<seed> and the step follows from it), SEED
+# (run that one seed only, so that seeds can run side by side as separate jobs).
 # Finished runs (a summary.csv in their folder) are not run again, and an unfinished one (a
 # checkpoint but no summary.csv: stopped, killed, the session over) is resumed from its
 # checkpoint with `granite run --resume`, so the script can be started again at any time;
@@ -30,8 +34,10 @@ mkdir -p "$out"
 set --
 [ -n "$SCENARIO" ] && set -- "$SCENARIO"
 [ -n "$LOADING" ] && set -- "$@" --set "stages.[1].duration=$LOADING"
+[ -n "$E" ] && set -- "$@" --set "materials.[0].E=$E"
 tag=
 [ -n "$SCENARIO" ] && tag=$(basename "$SCENARIO" .cfg)_
+[ -n "$E" ] && tag=${tag}E${E}_
 
 # one run into $1 unless it finished before, resumed if it had begun; its CPU and wall
 # seconds appended to $1.time
@@ -50,6 +56,7 @@ run_one() {
 }
 
 k=0
+[ -n "$SEED" ] && k=$((SEED - 2015)) && seeds=$((k + 1))
 while [ "$k" -lt "$seeds" ]; do
   seed=$((2015 + k))
   echo "full_scene.sh: fast preset, seed $seed" >&2
