@@ -29,7 +29,7 @@ out=${OUT:-$build/bench-full-scene}
 seeds=${SEEDS:-3}
 threads=${THREADS:-1}
 [ -f "$build/CMakeCache.txt" ] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo
-cmake --build "$build" --target granite -j"${JOBS:-2}" >/dev/null
+cmake --build "$build" -j"${JOBS:-2}" >/dev/null   # the CLI and the plugins it loads
 mkdir -p "$out"
 set --
 [ -n "$SCENARIO" ] && set -- "$SCENARIO"
