@@ -481,6 +481,40 @@ static void check_prints_chain_fields_passes(void **state)
     gr_registry_close(reg);
 }
 
+/* --preset: stiff and paper set the particles' E to 1e9 and 1e10 Pa (the scene's is 1e7), so
+ * the Rayleigh step, proportional to E^(-1/2) at a fixed density and nu, is 10x and 31.6x
+ * smaller than fast's; an unknown name is a usage error naming it */
+static double step_of(const char *out)
+{
+    const char *at = strstr(out, "time step  ");
+    if (!at)
+        fail_msg("no time step line in:\n%s", out);
+    return strtod(at + strlen("time step  "), NULL);
+}
+
+static void presets_set_stiffness(void **state)
+{
+    (void)state;
+    const char *names[] = {"fast", "stiff", "paper"};
+    const double ratio[] = {1.0, 10.0, sqrt(1000.0)};
+    double fast = 0;
+    for (int k = 0; k < 3; k++) {
+        char args[64], *out;
+        snprintf(args, sizeof args, "--preset %s", names[k]);
+        assert_int_equal(check(base_scene, args, &out), EXIT_OK);
+        double dt = step_of(out);
+        free(out);
+        if (k == 0)
+            fast = dt;
+        /* the step is printed to 6 digits */
+        assert_true(fabs(fast / dt / ratio[k] - 1.0) < 1e-5);
+    }
+    char *out;
+    assert_int_equal(check(base_scene, "--preset soft", &out), EXIT_USAGE);
+    assert_has(out, "unknown preset 'soft'");
+    free(out);
+}
+
 /* `granite run` ends with the stepping loop's own timing; its particle-steps are the
  * particles times the steps taken (2 grains here), and --quiet prints none of it */
 static void run_reports_loop_time(void **state)
@@ -542,6 +576,7 @@ int main(void)
         cmocka_unit_test(threads_default_by_size),
         cmocka_unit_test(plugins_unknown),
         cmocka_unit_test(check_prints_chain_fields_passes),
+        cmocka_unit_test(presets_set_stiffness),
         cmocka_unit_test(run_reports_loop_time),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

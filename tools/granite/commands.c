@@ -84,7 +84,7 @@ static const char *value_words(const char *opt)
 {
     static const char *const words[][2] = {
         {"--set", "key.path=value"}, {"-s", "key.path=value"}, {"-o", "an output folder"},
-        {"--out", "an output folder"}, {"--preset", "fast or paper"},
+        {"--out", "an output folder"}, {"--preset", "fast, stiff or paper"},
         {"--threads", "a number of threads"}, {"--resume", "a run folder"}};
     for (size_t k = 0; k < sizeof words / sizeof *words; k++)
         if (!strcmp(opt, words[k][0]))
@@ -115,13 +115,16 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
             a->out_dir = argv[++k];
         } else if (!strcmp(s, "--preset")) {
             const char *name = argv[++k];
-            if (!strcmp(name, "paper")) {
-                /* the paper's stiffness; the scenario files are the fast preset */
-                if (a->nsets < MAX_SETS)
-                    a->sets[a->nsets++] = "materials.[0].E=1.0e10";
-            } else if (strcmp(name, "fast") != 0) {
-                fprintf(stderr, "granite %s: unknown preset '%s' (known: fast, paper)\n", cmd,
-                        name);
+            /* the scenario files are the fast preset (E = 10 MPa); stiff and paper set the
+             * particles' E, and the step follows from it (docs/accuracy.md, "Stiffer
+             * presets": what each costs and how far CD/AB is from the paper's stiffness) */
+            const char *e = !strcmp(name, "paper") ? "materials.[0].E=1.0e10"
+                            : !strcmp(name, "stiff") ? "materials.[0].E=1.0e9" : NULL;
+            if (e && a->nsets < MAX_SETS) {
+                a->sets[a->nsets++] = e;
+            } else if (!e && strcmp(name, "fast") != 0) {
+                fprintf(stderr, "granite %s: unknown preset '%s' (known: fast, stiff, paper)\n",
+                        cmd, name);
                 return EXIT_USAGE;
             }
         } else if (!strcmp(s, "--threads")) {
@@ -448,8 +451,9 @@ static int run_sim(gr_run *run, const run_args *a)
 int cmd_run(int argc, char **argv)
 {
     if (wants_help(argc, argv)) {
-        printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR] [--preset fast|paper]"
-               "\n                   [--threads N] [--force] [--overwrite] [--quiet]\n"
+        printf("usage: granite run [SCENARIO] [--set key=value]... [-o DIR]\n"
+               "                   [--preset fast|stiff|paper] [--threads N] [--force] [--overwrite]\n"
+               "                   [--quiet]\n"
                "       granite run --resume DIR [--threads N] [--quiet]\n\n"
                "Runs every stage of SCENARIO (default: the embedded belt-vortex scene) and\n"
                "writes results into DIR (default: ./out) as the run goes: walls.csv (wall\n"
@@ -457,8 +461,9 @@ int cmd_run(int argc, char **argv)
                "contacts_*.vtp and their .pvd, walls.vtp and open_in_paraview.py (ParaView).\n"
                "--set overrides any scenario value, e.g. --set contact.rolling.mu_r=0.2 or\n"
                "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
-               "one. --preset paper sets the paper's stiffness E = 10 GPa (the scenario files\n"
-               "are the fast preset, E = 10 MPa). --threads N sets the worker threads\n"
+               "one. --preset paper sets the paper's stiffness E = 10 GPa, --preset stiff\n"
+               "E = 1 GPa (a third of its steps); the scenario files are the fast preset,\n"
+               "E = 10 MPa. --threads N sets the worker threads\n"
                "(default GRANITE_THREADS, else one thread below %d particles and all cores\n"
                "from there; results are bit-identical for a fixed count). A stage with\n"
                "cache = true reuses its settled state from\n"
