@@ -231,15 +231,17 @@ __attribute__((always_inline)) static inline void geom3(const gr_particles *p,
     const double *restrict wz = rot ? p->w[2] : NULL;
     const double *restrict r = p->r, *restrict im = p->inv_m, *restrict ii = p->inv_i;
     const int32_t *restrict mat = p->mat;
+    (void)x, (void)y, (void)z, (void)r;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
-        double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+        /* the scan left the separation and the radii in nrm and arm_i, arm_j */
+        double dx = bb->nrm[0][k], dy = bb->nrm[1][k], dz = bb->nrm[2][k];
         double dist = sqrt(dx * dx + dy * dy + dz * dz);
         double inv = 1.0 / (dist > 0 ? dist : 1.0);
         /* coincident centres: push apart along "up" */
         double nx = dist > 0 ? dx * inv : 0.0, ny = dist > 0 ? dy * inv : 0.0;
         double nz = dist > 0 ? dz * inv : 1.0;
-        double ri = r[i], rj = r[j], delta = ri + rj - dist;
+        double ri = bb->arm_i[k], rj = bb->arm_j[k], delta = ri + rj - dist;
         double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
         if (mats) {
             bb->mi[k] = mat[i];
@@ -418,7 +420,7 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
         size_t k = near ? (size_t)nk[q] : q;
         int32_t i = row[q], j = nj[q];
         double dx = x[i] - x[j], dy = y[i] - y[j], dz = d3 ? z[i] - z[j] : 0;
-        double rs = r[i] + r[j];
+        double ri = r[i], rj = r[j], rs = ri + rj;
         /* written without a branch on the contact test, which about half the pairs
          * pass in a dense pack: the entry is always written and kept only if touching */
         unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
@@ -432,6 +434,13 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
         bb->i[used] = i;
         bb->j[used] = j;
         bb->home[used] = hist + k * S;
+        if (d3) {   /* for the geometry, which then reads neither particle's x nor r */
+            bb->nrm[0][used] = dx;
+            bb->nrm[1][used] = dy;
+            bb->nrm[2][used] = dz;
+            bb->arm_i[used] = ri;
+            bb->arm_j[used] = rj;
+        }
         used += in;
         if (used == GR_BATCH) {
             int rc = flush_pairs(sim, bb, used, o, d);
