@@ -47,7 +47,8 @@ read -r -a gargs <<< "${GRANITE_ARGS:-}"
 [ -z "${LAMMPS_SKIN:-}" ] || mskin=(-var skin "$LAMMPS_SKIN")
 codes=${CODES:-granite liggghts lammps}
 base=${GRANITE_BASE:-}
-[ -z "$base" ] || codes="$codes base"
+# added once: CODES="granite base" with GRANITE_BASE ran base twice a round
+case " $codes " in *" base "*) ;; *) [ -z "$base" ] || codes="$codes base" ;; esac
 threads=${THREADS:-1}
 work=${WORK:-$(mktemp -d /tmp/granite-peers.XXXXXX)}
 mkdir -p "$work"
