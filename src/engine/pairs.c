@@ -225,13 +225,11 @@ __attribute__((always_inline)) static inline void geom3(const gr_particles *p,
                                                        bool rot, bool vt, bool inertia,
                                                        bool mats)
 {
-    const double *restrict x = p->x[0], *restrict y = p->x[1], *restrict z = p->x[2];
     const double *restrict vx = p->v[0], *restrict vy = p->v[1], *restrict vz = p->v[2];
     const double *restrict wx = rot ? p->w[0] : NULL, *restrict wy = rot ? p->w[1] : NULL;
     const double *restrict wz = rot ? p->w[2] : NULL;
-    const double *restrict r = p->r, *restrict im = p->inv_m, *restrict ii = p->inv_i;
+    const double *restrict im = p->inv_m, *restrict ii = p->inv_i;
     const int32_t *restrict mat = p->mat;
-    (void)x, (void)y, (void)z, (void)r;
     for (size_t k = 0; k < n; k++) {
         int32_t i = bb->i[k], j = bb->j[k];
         /* the scan left the separation and the radii in nrm and arm_i, arm_j */
