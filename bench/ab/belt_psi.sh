@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The belt box with psi = 0 (mu_r = 0) against psi = 20 deg (mu_r = 0.364): the comparison
-# of docs/rolling.md ("The belt box, psi = 0 against 20 deg"), five paired seeds, on the fast
-# preset (studies/belt_vortex/scenarios/belt_vortex.cfg, about 21 000 grains). Its folder
+# of docs/rolling.md ("The belt box, psi = 0 against 20 deg"), five paired seeds, with
+# --preset fast (studies/belt_vortex/scenarios/belt_vortex.cfg, about 21 000 grains). Its folder
 # and settings are bench/ab/seeds.sh's (LOADING, STEADY as there), so after that script this
 # one runs nothing and prints the table; alone it costs five seeds.
 #
@@ -22,5 +22,5 @@ extra=()
 if [ -n "${LOADING:-}" ]; then extra+=(--set "stages.loading.duration=$LOADING"); fi
 if [ -n "${STEADY:-}" ]; then extra+=(--steady-from "$STEADY"); fi
 "$granite" ab "$scene" psi0:contact.rolling.mu_r=0 psi20:contact.rolling.mu_r=0.364 \
-    --seeds "${SEEDS:-5}" -o "$work" "${extra[@]}" \
+    --preset fast --seeds "${SEEDS:-5}" -o "$work" "${extra[@]}" \
     --observe particles,sigma_n,ratios,floor_share,flow -q

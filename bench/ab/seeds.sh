@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # How the 95 % interval on sigma_n(CD) / sigma_n(AB) narrows with the number of seeds, and
-# what a seed costs (docs/accuracy.md, "How many seeds"): granite ab on the fast preset
-# (studies/belt_vortex/scenarios/belt_vortex.cfg: E = 1e7 Pa, about 21 000 grains, 8 s of
+# what a seed costs (docs/accuracy.md, "How many seeds"): granite ab --preset fast on
+# (studies/belt_vortex/scenarios/belt_vortex.cfg with E = 1e7 Pa, about 21 000 grains, 8 s of
 # belt loading), psi = 0 (mu_r = 0) against psi = 20 deg (mu_r = 0.364, the file's), with
 # N = 1, 3, 5 and 10 seeds in one output folder. granite ab keeps every finished run there,
 # so each N reuses the smaller one's runs and the whole costs ten seeds (ten packings and
@@ -30,7 +30,7 @@ mkdir -p "$work"
 for n in $seeds; do
     echo "bench/ab/seeds.sh: $n seed(s) in $work/ab" >&2
     "$granite" ab "$scene" psi0:contact.rolling.mu_r=0 psi20:contact.rolling.mu_r=0.364 \
-        --seeds "$n" -o "$work/ab" "${extra[@]}" \
+        --preset fast --seeds "$n" -o "$work/ab" "${extra[@]}" \
         --observe particles,sigma_n,ratios,floor_share,flow > /dev/null
     cp "$work/ab/ab.csv" "$work/ab-$n.csv"
     cp "$work/ab/ab.md" "$work/ab-$n.md"

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The fast preset against the paper's stiffness on the full belt-vortex scene (issue 22,
-# docs/accuracy.md). Runs the embedded default scene with the fast preset (E = 10 MPa) on
+# docs/accuracy.md). Runs the embedded default scene with --preset fast (E = 10 MPa) on
 # SEEDS packings (seeds 2015, 2016, ...) and once with --preset paper (E = 10 GPa, seed
 # 2015), then prints each measured number of the report (summary.csv) side by side:
 # fast: mean over the seeds with a 95 % interval between seeds; paper: the run's time mean
@@ -34,7 +34,9 @@ mkdir -p "$out"
 set --
 [ -n "$SCENARIO" ] && set -- "$SCENARIO"
 [ -n "$LOADING" ] && set -- "$@" --set "stages.[1].duration=$LOADING"
-[ -n "$E" ] && set -- "$@" --set "materials.[0].E=$E"
+# without E the runs are the fast preset's (the scenario files are the stiff one since the
+# measurements below made it the default)
+if [ -n "$E" ]; then set -- "$@" --set "materials.[0].E=$E"; else set -- "$@" --preset fast; fi
 tag=
 [ -n "$SCENARIO" ] && tag=$(basename "$SCENARIO" .cfg)_
 [ -n "$E" ] && tag=${tag}E${E}_

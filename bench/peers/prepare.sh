@@ -26,7 +26,7 @@ mkdir -p "$work"
 [ -x "$granite" ] || { echo "prepare.sh: no granite binary at $granite (build first)" >&2; exit 2; }
 
 if [ -z "${PACK_VTU:-}" ]; then
-    "$granite" run "$root/studies/belt_vortex/scenarios/belt_vortex.cfg" --set 'stages.[1].duration=0.0' \
+    "$granite" run "$root/studies/belt_vortex/scenarios/belt_vortex.cfg" --preset fast --set 'stages.[1].duration=0.0' \
         --set output.figures=false --set output.vtk_format=ascii --threads "$threads" \
         --overwrite -o "$work/pack"
     PACK_VTU=$(ls "$work"/pack/particles_*.vtp | sort | tail -1)

@@ -117,6 +117,7 @@ static void usage_errors(void **state)
         {SCENE " a b --observe sigma_n:XX", "'sigma_n:XX' names no wall of the scene "
          "(walls: floor)", 2},
         {SCENE " a b:contact.rolling.mu=1", "variant b: error:", 3},
+        {SCENE " a b --preset soft", "unknown preset 'soft' (known: fast, stiff, paper)", 2},
     };
     const char *dir = t_tmpdir();
     for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {

@@ -513,6 +513,21 @@ static void presets_set_stiffness(void **state)
     assert_int_equal(check(base_scene, "--preset soft", &out), EXIT_USAGE);
     assert_has(out, "unknown preset 'soft'");
     free(out);
+    /* the embedded default (the belt-vortex scene) is the stiff preset: its step is stiff's,
+     * a tenth of fast's */
+    double dflt, stiff, fst;
+    assert_int_equal(t_cli(NULL, "check", &out), EXIT_OK);
+    assert_has(out, "E 1e+09 Pa");
+    dflt = step_of(out);
+    free(out);
+    assert_int_equal(t_cli(NULL, "check --preset stiff", &out), EXIT_OK);
+    stiff = step_of(out);
+    free(out);
+    assert_int_equal(t_cli(NULL, "check --preset fast", &out), EXIT_OK);
+    fst = step_of(out);
+    free(out);
+    assert_true(dflt == stiff);
+    assert_true(fabs(fst / dflt / 10.0 - 1.0) < 1e-5);
 }
 
 /* `granite run` ends with the stepping loop's own timing; its particle-steps are the

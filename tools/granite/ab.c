@@ -43,6 +43,7 @@ static void ab_usage(FILE *f)
             "options:\n"
             "  -V, --variant NAME[:key=value]  a variant (the same as the bare form)\n"
             "  -s, --set key=value    applied to every variant and to the shared packing\n"
+            "      --preset NAME      fast, stiff or paper: the particles' E, as granite run's\n"
             "  -n, --seeds N          replicates per variant (default 1; 1 to %d)\n"
             "  -o, --out DIR          output folder (default ab-out); run the same command\n"
             "                         again to continue a comparison that was stopped: the\n"
@@ -151,7 +152,7 @@ static int parse_double(const char *opt, const char *val, double lo, double hi, 
     return EXIT_OK;
 }
 
-enum { OPT_THREADS = 1000, OPT_PPV, OPT_STEADY, OPT_SAMPLES, OPT_SETTLE, OPT_UP, OPT_FORCE };
+enum { OPT_THREADS = 1000, OPT_PPV, OPT_STEADY, OPT_SAMPLES, OPT_SETTLE, OPT_UP, OPT_FORCE, OPT_PRESET };
 
 static const struct option long_opts[] = {
     {"variant", required_argument, NULL, 'V'}, {"set", required_argument, NULL, 's'},
@@ -162,6 +163,7 @@ static const struct option long_opts[] = {
     {"samples", required_argument, NULL, OPT_SAMPLES},
     {"settle-ke", required_argument, NULL, OPT_SETTLE}, {"up", required_argument, NULL, OPT_UP},
     {"force", no_argument, NULL, OPT_FORCE},   {"quiet", no_argument, NULL, 'q'},
+    {"preset", required_argument, NULL, OPT_PRESET},
     {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
 
 static int one_option(ab_config *c, int opt, const char *val)
@@ -178,6 +180,16 @@ static int one_option(ab_config *c, int opt, const char *val)
         }
         c->common[c->ncommon++] = val;
         return EXIT_OK;
+    case OPT_PRESET: {   /* as granite run's: one more common --set */
+        const char *e = cli_preset_set(val);
+        if (!e || c->ncommon == AB_MAX_SETS) {
+            fprintf(stderr, "granite ab: %s preset '%s' (known: fast, stiff, paper)\n",
+                    e ? "one --set too many for the" : "unknown", val);
+            return EXIT_USAGE;
+        }
+        c->common[c->ncommon++] = e;
+        return EXIT_OK;
+    }
     case 'n': rc = parse_long("--seeds", val, 1, AB_MAX_SEEDS, &x); c->seeds = (int)x; break;
     case 'j': rc = parse_long("--jobs", val, 1, 256, &x); c->jobs = (int)x; break;
     case OPT_THREADS:

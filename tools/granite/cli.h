@@ -31,6 +31,8 @@ int cli_outdir_check(const char *cmd, const char *dir, int overwrite);
 int cli_outdir_clear(const char *dir);
 /* mkdir -p: 0, or -1 with errno when dir cannot be made */
 int cli_mkdir_p(const char *dir);
+/* the --set a stiffness preset stands for ("fast", "stiff", "paper"), NULL for another name */
+const char *cli_preset_set(const char *name);
 int cmd_run(int argc, char **argv);
 int cmd_check(int argc, char **argv);
 int cmd_plugins(int argc, char **argv);

@@ -92,6 +92,21 @@ static const char *value_words(const char *opt)
     return NULL;
 }
 
+/* The stiffness presets set the particles' E, and the step follows from it. The belt-vortex
+ * scenario files are the stiff one, E = 1 GPa: the cheapest measured whose CD/AB interval
+ * lies inside the paper's band on every seed (docs/accuracy.md, "Stiffer presets"); fast,
+ * E = 10 MPa, runs a tenth of its steps with CD/AB 25 % low, paper is the paper's 10 GPa. */
+const char *cli_preset_set(const char *name)
+{
+    static const char *const presets[][2] = {{"fast", "materials.[0].E=1.0e7"},
+                                             {"stiff", "materials.[0].E=1.0e9"},
+                                             {"paper", "materials.[0].E=1.0e10"}};
+    for (size_t k = 0; k < sizeof presets / sizeof *presets; k++)
+        if (!strcmp(name, presets[k][0]))
+            return presets[k][1];
+    return NULL;
+}
+
 static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
 {
     for (int k = 1; k < argc; k++) {
@@ -114,19 +129,14 @@ static int parse_run_args(int argc, char **argv, run_args *a, const char *cmd)
         } else if (!strcmp(s, "-o") || !strcmp(s, "--out")) {
             a->out_dir = argv[++k];
         } else if (!strcmp(s, "--preset")) {
-            const char *name = argv[++k];
-            /* the scenario files are the fast preset (E = 10 MPa); stiff and paper set the
-             * particles' E, and the step follows from it (docs/accuracy.md, "Stiffer
-             * presets": what each costs and how far CD/AB is from the paper's stiffness) */
-            const char *e = !strcmp(name, "paper") ? "materials.[0].E=1.0e10"
-                            : !strcmp(name, "stiff") ? "materials.[0].E=1.0e9" : NULL;
-            if (e && a->nsets < MAX_SETS) {
-                a->sets[a->nsets++] = e;
-            } else if (!e && strcmp(name, "fast") != 0) {
+            const char *name = argv[++k], *e = cli_preset_set(name);
+            if (!e) {
                 fprintf(stderr, "granite %s: unknown preset '%s' (known: fast, stiff, paper)\n",
                         cmd, name);
                 return EXIT_USAGE;
             }
+            if (a->nsets < MAX_SETS)
+                a->sets[a->nsets++] = e;
         } else if (!strcmp(s, "--threads")) {
             char *end;
             long n = strtol(argv[++k], &end, 10);
@@ -461,9 +471,10 @@ int cmd_run(int argc, char **argv)
                "contacts_*.vtp and their .pvd, walls.vtp and open_in_paraview.py (ParaView).\n"
                "--set overrides any scenario value, e.g. --set contact.rolling.mu_r=0.2 or\n"
                "--set walls.AB.speed=0.1. --force runs a time step far above the critical\n"
-               "one. --preset paper sets the paper's stiffness E = 10 GPa, --preset stiff\n"
-               "E = 1 GPa (a third of its steps); the scenario files are the fast preset,\n"
-               "E = 10 MPa. --threads N sets the worker threads\n"
+               "one. --preset sets the particles' stiffness: stiff E = 1 GPa (the belt-vortex\n"
+               "scenario files' own), fast E = 10 MPa (a tenth of the steps, CD/AB 25 %% low),\n"
+               "paper E = 10 GPa (the paper's; three times the steps of stiff).\n"
+               "--threads N sets the worker threads\n"
                "(default GRANITE_THREADS, else one thread below %d particles and all cores\n"
                "from there; results are bit-identical for a fixed count). A stage with\n"
                "cache = true reuses its settled state from\n"
