@@ -42,7 +42,8 @@ typedef struct acc_opts {
     int floors;               /* replicas of the default that measure the noise floor */
 } acc_opts;
 
-/* the fast default of `granite run` (studies/belt_vortex/scenarios/belt_vortex.cfg) */
+/* the study's base variant: the fast preset of `granite run` (--preset fast; the belt-vortex
+ * scenario files themselves are the stiff one, E = 1e9) */
 #define ACC_E_DEFAULT 1.0e7
 #define ACC_F_DEFAULT 0.2
 #define ACC_MU_R_A 0.364
