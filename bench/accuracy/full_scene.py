@@ -16,6 +16,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 
 try:
@@ -72,8 +73,15 @@ def own(row):
     return fmt(float(row["mean"]), h)
 
 
+def label(names):
+    """what the runs are, from full_scene.sh's folder names: E<value>_fast_<seed> for a
+    candidate stiffness, [scenario_]fast_<seed> for the fast preset"""
+    e = {m.group(1) for m in (re.search(r"E([^_]+)_fast_\d+$", n) for n in names) if m}
+    return f"E = {e.pop()} Pa" if len(e) == 1 else "fast preset"
+
+
 def fast_only(fast, names):
-    print(f"fast preset: {len(fast)} seeds ({', '.join(names)}); no finished paper run")
+    print(f"{label(names)}: {len(fast)} seeds ({', '.join(names)}); no finished paper run")
     print("| quantity | " + " | ".join(f"{n} (95 % batch means)" for n in names) +
           " | mean +- 95 % between seeds |")
     print("|---|" + "---|" * (len(names) + 1))
@@ -99,9 +107,10 @@ def main():
         print(f"\ncost: fast median {fcpu[len(fcpu) // 2]:.0f} CPU s per run")
         return
     paper = summary(a.paper)
-    print(f"fast preset: {len(fast)} seeds ({', '.join(names)}); paper: {a.paper}")
-    print("| quantity | fast (mean +- 95 % between seeds) | paper (mean +- 95 % batch means) |"
-          " paper - fast | beyond the fast interval |")
+    what = label(names)
+    print(f"{what}: {len(fast)} seeds ({', '.join(names)}); paper: {a.paper}")
+    print(f"| quantity | {what} (mean +- 95 % between seeds) | paper (mean +- 95 % batch "
+          f"means) | paper - it | beyond its interval |")
     print("|---|---|---|---|---|")
     for q in ORDER:
         vals = [float(s[q]["mean"]) for s in fast if q in s]
