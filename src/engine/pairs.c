@@ -425,6 +425,11 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
         if (touch[k] > in && S)
             memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
         touch[k] = in;
+        /* 3D near pairs touch four times in five (the column: 47 000 of 59 800): there a
+         * predicted branch lets the stores below go ahead of the test instead of waiting
+         * for it through 'used' (1.012x on the 3D column; in 2D 0.987x, so not there) */
+        if (d3 && near && !in)
+            continue;
         /* the history is read after the batch's geometry: start its line on the way
          * now (a scene out of the caches waited for it in the gather) */
         if (pf && S)
@@ -439,7 +444,7 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
             bb->arm_i[used] = ri;
             bb->arm_j[used] = rj;
         }
-        used += in;
+        used += d3 && near ? 1 : in;
         if (used == GR_BATCH) {
             int rc = flush_pairs(sim, bb, used, o, d);
             if (rc)
