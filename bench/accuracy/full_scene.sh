@@ -61,7 +61,8 @@ k=0
 [ -n "$SEED" ] && k=$((SEED - 2015)) && seeds=$((k + 1))
 while [ "$k" -lt "$seeds" ]; do
   seed=$((2015 + k))
-  echo "full_scene.sh: fast preset, seed $seed" >&2
+  what="fast preset"; [ -n "$E" ] && what="E = $E Pa"
+  echo "full_scene.sh: $what, seed $seed" >&2
   run_one "$out/${tag}fast_$seed" "$@" --set "particles.[0].seed=$seed"
   k=$((k + 1))
 done
