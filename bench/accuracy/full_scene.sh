@@ -59,9 +59,9 @@ run_one() {
 
 k=0
 [ -n "$SEED" ] && k=$((SEED - 2015)) && seeds=$((k + 1))
+what="fast preset"; [ -n "$E" ] && what="E = $E Pa"
 while [ "$k" -lt "$seeds" ]; do
   seed=$((2015 + k))
-  what="fast preset"; [ -n "$E" ] && what="E = $E Pa"
   echo "full_scene.sh: $what, seed $seed" >&2
   run_one "$out/${tag}fast_$seed" "$@" --set "particles.[0].seed=$seed"
   k=$((k + 1))

@@ -419,8 +419,9 @@ scan_rows(gr_sim *sim, gr_batch_buf *bb, size_t r0, size_t r1, range_out *o, gr_
         int32_t i = row[q], j = nj[q];
         double dx = x[i] - x[j], dy = y[i] - y[j], dz = d3 ? z[i] - z[j] : 0;
         double ri = r[i], rj = r[j], rs = ri + rj;
-        /* written without a branch on the contact test, which about half the pairs
-         * pass in a dense pack: the entry is always written and kept only if touching */
+        /* the whole list (and 2D) is written without a branch on the contact test, which
+         * about half its pairs pass in a dense pack: the entry is always written and kept
+         * only if touching; 3D near pairs branch below */
         unsigned char in = dx * dx + dy * dy + dz * dz < rs * rs;
         if (touch[k] > in && S)
             memset(hist + k * S, 0, S);   /* contact ended: history forgotten */
